@@ -1,0 +1,53 @@
+# Two commands do all the set-up on a fresh Debian 12 machine:
+#   make demo   — install what is missing, build, run the main job on the offline default
+#   make test   — install what is missing, build, run the C++ tests (ctest), pytest and the examples
+# Everything is incremental: a second run only rebuilds what changed.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+BUILD  := build
+JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+
+.PHONY: all demo test build bootstrap venv bench clean distclean
+
+all: build
+
+bootstrap:
+	@bash scripts/bootstrap.sh
+
+# The virtual environment: build requirements (read from pyproject.toml) and the project's own
+# dependencies with the test extra. Redone when pyproject.toml changes.
+$(VENV)/.d2f-deps: pyproject.toml scripts/venv.sh
+	@bash scripts/venv.sh "$(PYTHON)" "$(VENV)"
+	@touch $@
+
+venv: bootstrap $(VENV)/.d2f-deps
+
+# One CMake build tree serves the Python module (editable install through scikit-build-core), the
+# C++ tests and the benchmarks.
+build: venv
+	@CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(PY) -m pip install --quiet --no-build-isolation --no-deps \
+	  --config-settings=build-dir=$(BUILD) \
+	  --config-settings=cmake.define.D2F_BUILD_TESTS=ON \
+	  --config-settings=cmake.define.D2F_BUILD_BENCH=ON \
+	  --editable .
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	$(PY) -m pytest -q
+	@bash scripts/run_examples.sh "$(PY)" "$(BUILD)"
+
+demo: build
+	$(PY) examples/01_kinematics.py
+
+# Benchmarks (not tests): print medians, sizes and the machine. Pinocchio is a bench-only dependency.
+bench: build
+	@$(PY) -c "import pinocchio" 2>/dev/null || $(PY) -m pip install --quiet "pin==4.1.0"
+	$(PY) bench/kinematics.py --build-dir $(BUILD)
+
+clean:
+	rm -rf $(BUILD)
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,8 @@
+// The module file only assembles (STYLE.md 2).
+#include "bindings.hpp"
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "d2f C++ engine (private; use the d2f package).";
+  d2f::bindings::bind_core(m);
+  d2f::bindings::bind_kin(m);
+}

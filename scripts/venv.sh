@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Creates the project virtual environment and installs what building and testing d2f needs:
+# the build requirements named in pyproject.toml, then the project's dependencies with its test extra.
+set -euo pipefail
+python=${1:-python3}
+venv=${2:-.venv}
+
+if [ ! -x "$venv/bin/python" ]; then
+  echo "venv: creating $venv"
+  "$python" -m venv "$venv"
+fi
+pip=("$venv/bin/python" -m pip --disable-pip-version-check)
+"${pip[@]}" install --quiet --upgrade pip
+
+# Build requirements and runtime/test dependencies, read from pyproject.toml (one list, not two).
+mapfile -t reqs < <("$venv/bin/python" - <<'PY'
+import tomllib
+with open("pyproject.toml", "rb") as f:
+    p = tomllib.load(f)
+for r in p["build-system"]["requires"]: print(r)
+for r in p["project"]["dependencies"]: print(r)
+for r in p["project"]["optional-dependencies"]["test"]: print(r)
+PY
+)
+echo "venv: installing ${#reqs[@]} Python requirement(s)"
+"${pip[@]}" install --quiet "${reqs[@]}"

@@ -1,0 +1,18 @@
+find_package(nlohmann_json 3 QUIET)
+d2f_require(nlohmann_json_FOUND "nlohmann-json (for the JSON fixtures)" nlohmann-json3-dev)
+include(GoogleTest)
+
+# d2f_add_test(name source...): a GoogleTest binary linked to d2f_core, registered with ctest.
+function(d2f_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE d2f_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    D2F_ROBOTS_DIR="${D2F_ROBOTS_DIR}" D2F_FIXTURES_DIR="${D2F_FIXTURES_DIR}")
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+d2f_add_test(test_kin kin/test_robot_model.cpp kin/test_ik.cpp kin/test_errors.cpp)
+# The allocation test replaces the global operator new, so it lives in a binary of its own.
+d2f_add_test(test_kin_alloc kin/test_no_alloc.cpp)

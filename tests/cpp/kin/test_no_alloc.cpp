@@ -1,0 +1,62 @@
+// FK, Jacobian, FK+Jacobian and manipulability do not touch the heap after construction
+// (STYLE.md 6). A counting global operator new proves it.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "test_support.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace d2f {
+namespace {
+
+TEST(NoAlloc, CounterSeesAllocations) {
+  const long before = g_allocations;
+  auto* v = new std::vector<double>(100);
+  delete v;
+  EXPECT_GE(g_allocations - before, 2);  // the counter works, so a zero below means something
+}
+
+TEST(NoAlloc, FkJacobianManipulability) {
+  const kin::RobotModel m = test::panda();
+  const int hand = m.link_index("panda_hand");
+  Eigen::VectorXd q = (m.lower() + m.upper()) / 2;
+  kin::Pose pose;
+  kin::Jacobian jac(6, m.dof());
+  double sink = 0.0;
+
+  const long before = g_allocations;
+  for (int k = 0; k < 1000; ++k) {
+    q[0] = -1.0 + 0.002 * k;
+    pose = m.fk(q);
+    sink += pose(0, 3);
+    m.fk_link(q, hand, pose);
+    sink += pose(1, 3);
+    m.jacobian(q, jac);
+    sink += jac(0, 0);
+    m.fk_jacobian(q, pose, jac);
+    sink += jac(5, 6) + pose(2, 3);
+    sink += m.manipulability(q) + m.manipulability_translational(q);
+  }
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+}  // namespace
+}  // namespace d2f
