@@ -16,3 +16,5 @@ endfunction()
 d2f_add_test(test_kin kin/test_robot_model.cpp kin/test_ik.cpp kin/test_errors.cpp)
 # The allocation test replaces the global operator new, so it lives in a binary of its own.
 d2f_add_test(test_kin_alloc kin/test_no_alloc.cpp)
+d2f_add_test(test_traj traj/test_rigid_grasp.cpp)
+d2f_add_test(test_spline spline/test_spline.cpp)

@@ -343,6 +343,13 @@ const Eigen::VectorXd& RobotModel::upper() const { return impl_->upper; }
 const Eigen::VectorXd& RobotModel::velocity_limits() const { return impl_->velocity; }
 const Eigen::VectorXd& RobotModel::effort_limits() const { return impl_->effort; }
 
+bool RobotModel::joint_is_prismatic(int joint) const {
+  if (joint < 0 || joint >= dof()) {
+    invalid("joint index " + std::to_string(joint) + " is out of range [0, " + std::to_string(dof()) + ")");
+  }
+  return impl_->prismatic[joint] != 0;
+}
+
 bool RobotModel::within_limits(const Eigen::Ref<const Eigen::VectorXd>& q, double tolerance) const {
   check_finite_vector(q, dof(), "q");
   for (int i = 0; i < dof(); ++i) {

@@ -25,10 +25,13 @@ void check_finite_vector(const Eigen::MatrixBase<Derived>& v, Eigen::Index expec
 }
 
 /// Throws unless every entry of `m` is finite.
+/// The index in the message is the row-major flat index.
 template <typename Derived>
 void check_finite(const Eigen::MatrixBase<Derived>& m, const char* name) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) {
-    if (!std::isfinite(m.coeff(i))) detail::throw_not_finite(name, i, m.coeff(i));
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      if (!std::isfinite(m.coeff(r, c))) detail::throw_not_finite(name, r * m.cols() + c, m.coeff(r, c));
+    }
   }
 }
 

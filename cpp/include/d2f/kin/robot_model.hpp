@@ -90,6 +90,9 @@ class RobotModel {
   const Eigen::VectorXd& velocity_limits() const;
   /// (N) effort limits [N·m or N] from the URDF.
   const Eigen::VectorXd& effort_limits() const;
+  /// True when moving joint `joint` (0-based) is prismatic, false when revolute or continuous.
+  /// @throws std::invalid_argument if `joint` is out of range.
+  bool joint_is_prismatic(int joint) const;
   /// True when every q_i lies within [lower_i − tolerance, upper_i + tolerance].
   /// @throws std::invalid_argument if q has the wrong size or is not finite.
   bool within_limits(const Eigen::Ref<const Eigen::VectorXd>& q, double tolerance = 0.0) const;

@@ -1,0 +1,430 @@
+// Rigid-grasp flow-tracking trajectory optimisation (paper appendix "Real World Planning Details"):
+// the objective with analytic gradients, its initialisation, and the NLopt driver.
+
+#include <d2f/core/check.hpp>
+#include <d2f/core/error.hpp>
+#include <d2f/traj/rigid_grasp.hpp>
+
+#include <nlopt.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace d2f::traj {
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+[[noreturn]] void invalid(const std::string& message) { throw std::invalid_argument(message); }
+
+void check_weight(double w, const char* name) {
+  if (!(w >= 0.0) || !std::isfinite(w)) {
+    std::ostringstream os;
+    os << "RigidGraspOptions." << name << " must be finite and >= 0, got " << w;
+    invalid(os.str());
+  }
+}
+
+void validate_options(const RigidGraspOptions& o) {
+  check_weight(o.w_f, "w_f");
+  check_weight(o.w_r, "w_r");
+  check_weight(o.w_s, "w_s");
+  check_weight(o.w_m, "w_m");
+  check_weight(o.rotation_weight, "rotation_weight");
+  check_weight(o.joint_limit_margin, "joint_limit_margin");
+  check_weight(o.ftol_rel, "ftol_rel");
+  check_weight(o.xtol_rel, "xtol_rel");
+  check_weight(o.max_time, "max_time");
+  if (!(o.manipulability_epsilon > 0.0)) invalid("RigidGraspOptions.manipulability_epsilon must be > 0");
+  if (o.max_evaluations < 1) {
+    invalid("RigidGraspOptions.max_evaluations must be >= 1, got " + std::to_string(o.max_evaluations));
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (std::isnan(o.workspace_lower[k]) || std::isnan(o.workspace_upper[k]) ||
+        o.workspace_lower[k] > o.workspace_upper[k]) {
+      invalid("RigidGraspOptions.workspace_lower must be <= workspace_upper on every axis (and not NaN)");
+    }
+  }
+}
+
+}  // namespace
+
+struct RigidGraspObjective::Impl {
+  kin::RobotModel robot;
+  RigidGraspOptions opt;
+  int h = 0, dof = 0, n = 0;
+  Eigen::VectorXd q0;
+  PointRows points;  // n×3, TCP frame
+  PointRows target;  // (H·n)×3
+  VisibleMask visible;
+  Eigen::VectorXd hinge_lower, hinge_upper;  // joint limits shrunk by the margin
+  kin::Pose pose0;
+  // Workspace: sized here, reused by every evaluation.
+  std::vector<kin::Pose> poses;
+  std::vector<kin::Jacobian> jacs;
+  std::vector<Vector6d> twist_grad;  // ∂cost/∂(δp, δω) of each step's TCP
+  Eigen::Matrix<double, Eigen::Dynamic, 6> b;  // N×6 (or N×3 used): Jᵀ (J Jᵀ)⁻¹
+
+  Impl(const kin::RobotModel& r, const RigidGraspOptions& o) : robot(r), opt(o) {}
+
+  // Yoshikawa manipulability m of rows [0, rows) of J, and optionally ∂m/∂q (N) through the kinematic
+  // Hessian of the geometric Jacobian (revolute joints): for k ≤ j, ∂J_j/∂q_k = [a_k × v_j; a_k × a_j],
+  // for k > j, ∂J_j/∂q_k = [a_j × v_k; 0], a_j = ω-column j. ∂m/∂q_k = m·tr(H_k Jᵀ A⁻¹), A = J Jᵀ.
+  template <int Rows>
+  double manipulability(const kin::Jacobian& j, double* dm) {
+    using MatA = Eigen::Matrix<double, Rows, Rows>;
+    MatA a;
+    a.noalias() = j.topRows<Rows>() * j.topRows<Rows>().transpose();
+    const double det = a.determinant();
+    const double m = std::sqrt(std::max(0.0, det));
+    if (dm == nullptr) return m;
+    if (m < 1e-12) {
+      for (int k = 0; k < dof; ++k) dm[k] = 0.0;
+      return m;
+    }
+    const MatA a_inv = a.inverse();
+    b.leftCols<Rows>().noalias() = j.topRows<Rows>().transpose() * a_inv;
+    for (int k = 0; k < dof; ++k) {
+      const Eigen::Vector3d ak = j.block<3, 1>(3, k);
+      double s = 0.0;
+      for (int c = 0; c < dof; ++c) {
+        const Eigen::Vector3d ac = j.block<3, 1>(3, c);
+        const Eigen::Vector3d dv = k <= c ? ak.cross(j.block<3, 1>(0, c)).eval() : ac.cross(j.block<3, 1>(0, k)).eval();
+        s += dv.dot(b.block<1, 3>(c, 0));
+        if (Rows == 6 && k < c) s += ak.cross(ac).dot(b.block<1, 3>(c, 3));
+      }
+      dm[k] = m * s;
+    }
+    return m;
+  }
+
+  double evaluate(const double* x, double* grad, CostTerms* terms) {
+    CostTerms c;
+    for (int t = 0; t < h; ++t) {
+      robot.fk_jacobian(Eigen::Map<const Eigen::VectorXd>(x + t * dof, dof), poses[t], jacs[t]);
+      twist_grad[t].setZero();
+    }
+    // Task: w_f Σ_visible ‖R p_i + p − y‖²; per step ∂/∂δp = 2 w_f Σ r, ∂/∂δω = 2 w_f Σ (x̂ − p) × r.
+    if (opt.w_f > 0.0) {
+      for (int t = 0; t < h; ++t) {
+        const Eigen::Matrix3d r = poses[t].block<3, 3>(0, 0);
+        const Eigen::Vector3d p = poses[t].block<3, 1>(0, 3);
+        Eigen::Vector3d gv = Eigen::Vector3d::Zero(), gw = Eigen::Vector3d::Zero();
+        double sum = 0.0;
+        for (int i = 0; i < n; ++i) {
+          if (!visible(t, i)) continue;
+          const Eigen::Vector3d arm = r * points.row(i).transpose();
+          const Eigen::Vector3d res = arm + p - target.row(t * n + i).transpose();
+          sum += res.squaredNorm();
+          gv += res;
+          gw += arm.cross(res);
+        }
+        c.flow += opt.w_f * sum;
+        twist_grad[t].head<3>() += 2.0 * opt.w_f * gv;
+        twist_grad[t].tail<3>() += 2.0 * opt.w_f * gw;
+      }
+    }
+    // Reachability, workspace part: squared hinge on the TCP position.
+    if (opt.w_r > 0.0) {
+      for (int t = 0; t < h; ++t) {
+        for (int k = 0; k < 3; ++k) {
+          const double pk = poses[t](k, 3);
+          if (pk < opt.workspace_lower[k]) {
+            const double d = opt.workspace_lower[k] - pk;
+            c.reachability += opt.w_r * d * d;
+            twist_grad[t][k] -= 2.0 * opt.w_r * d;
+          } else if (pk > opt.workspace_upper[k]) {
+            const double d = pk - opt.workspace_upper[k];
+            c.reachability += opt.w_r * d * d;
+            twist_grad[t][k] += 2.0 * opt.w_r * d;
+          }
+        }
+      }
+    }
+    // Smoothness: w_s (‖p_t − p_{t−1}‖² + ρ θ²), θ the angle of R_t R_{t−1}ᵀ. With φ = log(R_t R_{t−1}ᵀ),
+    // ∂θ²/∂δω_t = 2φ and ∂θ²/∂δω_{t−1} = −2φ (φ is fixed by the left Jacobian of SO(3)).
+    if (opt.w_s > 0.0) {
+      for (int t = 0; t < h; ++t) {
+        const kin::Pose& prev = t == 0 ? pose0 : poses[t - 1];
+        const Eigen::Vector3d dp = poses[t].block<3, 1>(0, 3) - prev.block<3, 1>(0, 3);
+        const Eigen::Matrix3d r_rel = poses[t].block<3, 3>(0, 0) * prev.block<3, 3>(0, 0).transpose();
+        const Eigen::AngleAxisd aa(r_rel);
+        const Eigen::Vector3d phi = aa.axis() * aa.angle();
+        c.smoothness += opt.w_s * (dp.squaredNorm() + opt.rotation_weight * phi.squaredNorm());
+        Vector6d g;
+        g.head<3>() = 2.0 * opt.w_s * dp;
+        g.tail<3>() = 2.0 * opt.w_s * opt.rotation_weight * phi;
+        twist_grad[t] += g;
+        if (t > 0) twist_grad[t - 1] -= g;
+      }
+    }
+    if (grad != nullptr) {
+      for (int t = 0; t < h; ++t) {
+        Eigen::Map<Eigen::VectorXd>(grad + t * dof, dof).noalias() = jacs[t].transpose() * twist_grad[t];
+      }
+    }
+    // Reachability, joint part: squared hinge outside [lower + margin, upper − margin].
+    if (opt.w_r > 0.0) {
+      for (int t = 0; t < h; ++t) {
+        for (int j = 0; j < dof; ++j) {
+          const double q = x[t * dof + j];
+          double d = 0.0;
+          if (q < hinge_lower[j]) d = q - hinge_lower[j];
+          if (q > hinge_upper[j]) d = q - hinge_upper[j];
+          if (d != 0.0) {
+            c.reachability += opt.w_r * d * d;
+            if (grad != nullptr) grad[t * dof + j] += 2.0 * opt.w_r * d;
+          }
+        }
+      }
+    }
+    // Manipulability: w_m / (m + ε).
+    if (opt.w_m > 0.0) {
+      double dm[kin_max_dof];
+      for (int t = 0; t < h; ++t) {
+        double* dm_ptr = grad != nullptr ? dm : nullptr;
+        const double m = opt.manipulability == ManipulabilityKind::kTranslational ? manipulability<3>(jacs[t], dm_ptr)
+                                                                                 : manipulability<6>(jacs[t], dm_ptr);
+        const double inv = 1.0 / (m + opt.manipulability_epsilon);
+        c.manipulability += opt.w_m * inv;
+        if (grad != nullptr) {
+          for (int k = 0; k < dof; ++k) grad[t * dof + k] -= opt.w_m * inv * inv * dm[k];
+        }
+      }
+    }
+    if (terms != nullptr) *terms = c;
+    return c.total();
+  }
+
+  static constexpr int kin_max_dof = 32;
+};
+
+RigidGraspObjective::RigidGraspObjective(const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
+                                         const Eigen::Ref<const PointRows>& points_tcp,
+                                         const Eigen::Ref<const PointRows>& target,
+                                         const Eigen::Ref<const VisibleMask>& visible, const RigidGraspOptions& options) {
+  validate_options(options);
+  const int dof = robot.dof();
+  check_finite_vector(q0, dof, "q0");
+  if (dof > Impl::kin_max_dof) invalid("the robot has more than 32 joints");
+  if (options.w_m > 0.0) {
+    for (int j = 0; j < dof; ++j) {
+      if (robot.joint_is_prismatic(j)) {
+        invalid("the manipulability cost needs a chain of revolute joints; joint '" + robot.joint_names()[j] +
+                "' is prismatic (set w_m = 0)");
+      }
+    }
+  }
+  const Eigen::Index n = points_tcp.rows();
+  if (n == 0) invalid("points_tcp is empty: need at least one grasped point");
+  check_finite(points_tcp, "points_tcp");
+  const Eigen::Index h = visible.rows();
+  if (h < 2) invalid("need at least 2 steps (H >= 2), got H = " + std::to_string(h));
+  if (visible.cols() != n) {
+    invalid("visible has " + std::to_string(visible.cols()) + " columns but points_tcp has " + std::to_string(n) +
+            " points");
+  }
+  if (target.rows() != h * n) {
+    invalid("target has " + std::to_string(target.rows()) + " rows, expected H*n = " + std::to_string(h) + "*" +
+            std::to_string(n) + " = " + std::to_string(h * n));
+  }
+  Eigen::Index visible_entries = 0;
+  for (Eigen::Index t = 0; t < h; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!visible(t, i)) continue;
+      ++visible_entries;
+      if (!target.row(t * n + i).allFinite()) {
+        invalid("target must be finite where visible, but step " + std::to_string(t) + " point " + std::to_string(i) +
+                " is not");
+      }
+    }
+  }
+  if (visible_entries == 0) invalid("no target point is visible at any step: nothing to follow");
+
+  impl_ = std::make_unique<Impl>(robot, options);
+  Impl& w = *impl_;
+  w.h = static_cast<int>(h);
+  w.dof = dof;
+  w.n = static_cast<int>(n);
+  w.q0 = q0;
+  w.points = points_tcp;
+  w.target = target;
+  w.visible = visible;
+  w.hinge_lower = robot.lower().array() + options.joint_limit_margin;
+  w.hinge_upper = robot.upper().array() - options.joint_limit_margin;
+  w.pose0 = w.robot.fk(q0);
+  w.poses.assign(h, kin::Pose::Identity());
+  w.jacs.assign(h, kin::Jacobian::Zero(6, dof));
+  w.twist_grad.assign(h, Vector6d::Zero());
+  w.b.resize(dof, 6);
+}
+
+RigidGraspObjective::RigidGraspObjective(RigidGraspObjective&&) noexcept = default;
+RigidGraspObjective& RigidGraspObjective::operator=(RigidGraspObjective&&) noexcept = default;
+RigidGraspObjective::~RigidGraspObjective() = default;
+
+int RigidGraspObjective::steps() const { return impl_->h; }
+int RigidGraspObjective::dof() const { return impl_->dof; }
+int RigidGraspObjective::variables() const { return impl_->h * impl_->dof; }
+
+double RigidGraspObjective::evaluate(const double* x, double* grad, CostTerms* terms) {
+  return impl_->evaluate(x, grad, terms);
+}
+
+Eigen::VectorXd RigidGraspObjective::initial_guess() {
+  Impl& w = *impl_;
+  Eigen::VectorXd x(w.h * w.dof);
+  Eigen::VectorXd q_prev = w.q0.cwiseMax(w.robot.lower()).cwiseMin(w.robot.upper());
+  kin::IkOptions ik_options;
+  ik_options.max_restarts = 0;  // stay on the branch of the step before
+  for (int t = 0; t < w.h; ++t) {
+    if (w.opt.initialisation == Initialisation::kRigidIk) {
+      int m = 0;
+      for (int i = 0; i < w.n; ++i) m += w.visible(t, i);
+      if (m >= 3) {
+        // Kabsch/Umeyama fit (Eigen) of the TCP-frame points onto this step's visible targets: the TCP pose.
+        Eigen::Matrix3Xd src(3, m), dst(3, m);
+        for (int i = 0, k = 0; i < w.n; ++i) {
+          if (!w.visible(t, i)) continue;
+          src.col(k) = w.points.row(i).transpose();
+          dst.col(k) = w.target.row(t * w.n + i).transpose();
+          ++k;
+        }
+        const kin::Pose tcp = Eigen::umeyama(src, dst, false);
+        q_prev = w.robot.ik(tcp, q_prev, ik_options).q;
+      }
+    }
+    x.segment(t * w.dof, w.dof) = w.opt.initialisation == Initialisation::kHold ? w.q0 : q_prev;
+  }
+  return x;
+}
+
+Eigen::VectorXd RigidGraspObjective::mean_point_error(const double* x) {
+  Impl& w = *impl_;
+  Eigen::VectorXd err(w.h);
+  for (int t = 0; t < w.h; ++t) {
+    const kin::Pose pose = w.robot.fk(Eigen::Map<const Eigen::VectorXd>(x + t * w.dof, w.dof));
+    double sum = 0.0;
+    int m = 0;
+    for (int i = 0; i < w.n; ++i) {
+      if (!w.visible(t, i)) continue;
+      const Eigen::Vector3d xh = pose.block<3, 3>(0, 0) * w.points.row(i).transpose() + pose.block<3, 1>(0, 3);
+      sum += (xh - w.target.row(t * w.n + i).transpose()).norm();
+      ++m;
+    }
+    err[t] = m > 0 ? sum / m : std::numeric_limits<double>::quiet_NaN();
+  }
+  return err;
+}
+
+namespace {
+
+struct Callback {
+  RigidGraspObjective* objective;
+  int evaluations = 0;
+};
+
+double nlopt_objective(unsigned, const double* x, double* grad, void* data) {
+  auto* cb = static_cast<Callback*>(data);
+  ++cb->evaluations;
+  return cb->objective->evaluate(x, grad);
+}
+
+nlopt_algorithm to_nlopt(Algorithm a) {
+  switch (a) {
+    case Algorithm::kLbfgs: return NLOPT_LD_LBFGS;
+    case Algorithm::kSlsqp: return NLOPT_LD_SLSQP;
+    case Algorithm::kMma: return NLOPT_LD_MMA;
+    case Algorithm::kTruncatedNewton: return NLOPT_LD_TNEWTON_PRECOND_RESTART;
+    case Algorithm::kVariableMetric: return NLOPT_LD_VAR2;
+  }
+  return NLOPT_LD_LBFGS;
+}
+
+struct NloptDeleter {
+  void operator()(nlopt_opt o) const { nlopt_destroy(o); }
+};
+
+}  // namespace
+
+RigidGraspResult optimize_rigid_grasp(const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
+                                      const Eigen::Ref<const PointRows>& points_tcp,
+                                      const Eigen::Ref<const PointRows>& target,
+                                      const Eigen::Ref<const VisibleMask>& visible, const RigidGraspOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RigidGraspResult result;
+  std::unique_ptr<RigidGraspObjective> objective;
+  try {
+    objective = std::make_unique<RigidGraspObjective>(robot, q0, points_tcp, target, visible, options);
+  } catch (const std::invalid_argument& e) {
+    result.status = RigidGraspStatus::kInvalidInput;
+    result.message = e.what();
+    return result;
+  }
+  const int h = objective->steps(), dof = objective->dof(), nv = objective->variables();
+
+  Eigen::VectorXd x = objective->initial_guess();
+  Eigen::VectorXd lb(nv), ub(nv);
+  for (int t = 0; t < h; ++t) {
+    lb.segment(t * dof, dof) = robot.lower();
+    ub.segment(t * dof, dof) = robot.upper();
+  }
+  if (options.hard_joint_limits) x = x.cwiseMax(lb).cwiseMin(ub);
+  objective->evaluate(x.data(), nullptr, &result.initial_cost);
+
+  std::unique_ptr<nlopt_opt_s, NloptDeleter> opt(nlopt_create(to_nlopt(options.algorithm), static_cast<unsigned>(nv)));
+  if (!opt) throw Error("NLopt could not create an optimiser");
+  Callback cb{objective.get()};
+  nlopt_set_min_objective(opt.get(), nlopt_objective, &cb);
+  if (options.hard_joint_limits) {
+    nlopt_set_lower_bounds(opt.get(), lb.data());
+    nlopt_set_upper_bounds(opt.get(), ub.data());
+  }
+  nlopt_set_maxeval(opt.get(), options.max_evaluations);
+  nlopt_set_ftol_rel(opt.get(), options.ftol_rel);
+  nlopt_set_xtol_rel(opt.get(), options.xtol_rel);
+  if (options.max_time > 0.0) nlopt_set_maxtime(opt.get(), options.max_time);
+
+  const Eigen::VectorXd x_init = x;
+  double f = 0.0;
+  const nlopt_result code = nlopt_optimize(opt.get(), x.data(), &f);
+  result.iterations = cb.evaluations;
+  result.message = nlopt_result_to_string(code);
+  switch (code) {
+    case NLOPT_SUCCESS:
+    case NLOPT_STOPVAL_REACHED:
+    case NLOPT_FTOL_REACHED:
+    case NLOPT_XTOL_REACHED:
+    case NLOPT_ROUNDOFF_LIMITED:  // NLopt: "the optimization still typically returns a useful result"
+      result.status = RigidGraspStatus::kConverged;
+      break;
+    case NLOPT_MAXEVAL_REACHED:
+    case NLOPT_MAXTIME_REACHED:
+      result.status = RigidGraspStatus::kIterationLimit;
+      break;
+    default:
+      result.status = RigidGraspStatus::kFailed;
+      break;
+  }
+  if (!x.allFinite() || (result.status == RigidGraspStatus::kFailed && code != NLOPT_ROUNDOFF_LIMITED)) {
+    x = x_init;
+    result.status = RigidGraspStatus::kFailed;
+  }
+
+  result.q.resize(h, dof);
+  result.tcp_poses.resize(h);
+  for (int t = 0; t < h; ++t) {
+    result.q.row(t) = x.segment(t * dof, dof).transpose();
+    result.tcp_poses[t] = robot.fk(x.segment(t * dof, dof));
+  }
+  objective->evaluate(x.data(), nullptr, &result.cost);
+  result.mean_point_error = objective->mean_point_error(x.data());
+  result.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace d2f::traj
