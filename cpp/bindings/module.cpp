@@ -5,4 +5,6 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "d2f C++ engine (private; use the d2f package).";
   d2f::bindings::bind_core(m);
   d2f::bindings::bind_kin(m);
+  d2f::bindings::bind_spline(m);
+  d2f::bindings::bind_traj(m);
 }

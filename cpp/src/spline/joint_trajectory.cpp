@@ -133,10 +133,7 @@ JointTrajectory JointTrajectory::time_parameterize(const Eigen::Ref<const Eigen:
   Eigen::VectorXd d(k - 1);
   for (Eigen::Index i = 0; i + 1 < k; ++i) {
     double di = 1e-3;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double dq = std::abs(waypoints(i + 1, j) - waypoints(i, j));
-      di = std::max({di, dq / velocity_limits[j], std::sqrt(4.0 * dq / acceleration_limits[j])});
-    }
+    for (Eigen::Index j = 0; j < n; ++j) di = std::max(di, std::abs(waypoints(i + 1, j) - waypoints(i, j)) / velocity_limits[j]);
     d[i] = di;
   }
   auto build = [&](const Eigen::VectorXd& durations) {
@@ -164,12 +161,13 @@ JointTrajectory JointTrajectory::time_parameterize(const Eigen::Ref<const Eigen:
     if (!stretched) break;
     traj = build(d);
   }
-  // Whatever excess remains goes by uniform scaling: durations × s scale q̇ by 1/s and q̈ by 1/s²
-  // (rest-to-rest end conditions are scale-invariant), so this makes every limit hold.
+  // Then one uniform scaling: durations × s scale q̇ by 1/s and q̈ by 1/s² (rest-to-rest end
+  // conditions are scale-invariant), so s = max(ratio_v, √ratio_a) makes every limit hold with the
+  // tightest one met — removing any excess, or any slack the stretching left.
   double rv, ra;
   traj.limit_ratios(velocity_limits, acceleration_limits, &rv, &ra);
   const double s = std::max(rv, std::sqrt(ra));
-  if (s > 1.0) traj = build(d * (s * (1.0 + 1e-9)));
+  if (s > 0.0) traj = build(d * (s * (1.0 + 1e-9)));
   return traj;
 }
 

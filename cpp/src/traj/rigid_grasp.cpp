@@ -53,6 +53,15 @@ void validate_options(const RigidGraspOptions& o) {
 
 }  // namespace
 
+// Per-step sufficient statistics of the visible targets: the task cost and its gradient need nothing else.
+struct Moments {
+  int count = 0;
+  Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();  // Σ p_i (TCP frame)
+  Eigen::Vector3d sum_y = Eigen::Vector3d::Zero();  // Σ y_i (targets)
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();      // Σ y_i p_iᵀ
+  double c = 0.0;                                   // Σ ‖p_i‖² + ‖y_i‖²
+};
+
 struct RigidGraspObjective::Impl {
   kin::RobotModel robot;
   RigidGraspOptions opt;
@@ -63,6 +72,7 @@ struct RigidGraspObjective::Impl {
   VisibleMask visible;
   Eigen::VectorXd hinge_lower, hinge_upper;  // joint limits shrunk by the margin
   kin::Pose pose0;
+  std::vector<Moments> moments;  // per step
   // Workspace: sized here, reused by every evaluation.
   std::vector<kin::Pose> poses;
   std::vector<kin::Jacobian> jacs;
@@ -108,24 +118,23 @@ struct RigidGraspObjective::Impl {
       robot.fk_jacobian(Eigen::Map<const Eigen::VectorXd>(x + t * dof, dof), poses[t], jacs[t]);
       twist_grad[t].setZero();
     }
-    // Task: w_f Σ_visible ‖R p_i + p − y‖²; per step ∂/∂δp = 2 w_f Σ r, ∂/∂δω = 2 w_f Σ (x̂ − p) × r.
+    // Task: w_f Σ_visible ‖R p_i + p − y_i‖², from the per-step moments (exact, O(1) per step):
+    //   Σ‖r_i‖² = c + m‖p‖² + 2 p·(R S_p) − 2 tr(Rᵀ M) − 2 p·S_y,
+    //   ∂/∂δp = 2 Σ r_i = 2 (m p + R S_p − S_y),
+    //   ∂/∂δω = 2 Σ (R p_i) × r_i = 2 ((R S_p) × p − vee(R Mᵀ)), vee(W) = Σ a_i × b_i for W = Σ a_i b_iᵀ.
     if (opt.w_f > 0.0) {
       for (int t = 0; t < h; ++t) {
+        const Moments& mo = moments[t];
+        if (mo.count == 0) continue;  // a step with no visible point adds no task cost
         const Eigen::Matrix3d r = poses[t].block<3, 3>(0, 0);
         const Eigen::Vector3d p = poses[t].block<3, 1>(0, 3);
-        Eigen::Vector3d gv = Eigen::Vector3d::Zero(), gw = Eigen::Vector3d::Zero();
-        double sum = 0.0;
-        for (int i = 0; i < n; ++i) {
-          if (!visible(t, i)) continue;
-          const Eigen::Vector3d arm = r * points.row(i).transpose();
-          const Eigen::Vector3d res = arm + p - target.row(t * n + i).transpose();
-          sum += res.squaredNorm();
-          gv += res;
-          gw += arm.cross(res);
-        }
+        const Eigen::Vector3d rsp = r * mo.sum_p;
+        const Eigen::Matrix3d w = r * mo.m.transpose();
+        const double sum = mo.c + mo.count * p.squaredNorm() + 2.0 * p.dot(rsp) - 2.0 * w.trace() - 2.0 * p.dot(mo.sum_y);
         c.flow += opt.w_f * sum;
-        twist_grad[t].head<3>() += 2.0 * opt.w_f * gv;
-        twist_grad[t].tail<3>() += 2.0 * opt.w_f * gw;
+        twist_grad[t].head<3>() += 2.0 * opt.w_f * (mo.count * p + rsp - mo.sum_y);
+        const Eigen::Vector3d vee(w(1, 2) - w(2, 1), w(2, 0) - w(0, 2), w(0, 1) - w(1, 0));
+        twist_grad[t].tail<3>() += 2.0 * opt.w_f * (rsp.cross(p) - vee);
       }
     }
     // Reachability, workspace part: squared hinge on the TCP position.
@@ -257,6 +266,19 @@ RigidGraspObjective::RigidGraspObjective(const kin::RobotModel& robot, const Eig
   w.hinge_lower = robot.lower().array() + options.joint_limit_margin;
   w.hinge_upper = robot.upper().array() - options.joint_limit_margin;
   w.pose0 = w.robot.fk(q0);
+  w.moments.assign(h, Moments{});
+  for (Eigen::Index t = 0; t < h; ++t) {
+    Moments& mo = w.moments[t];
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!visible(t, i)) continue;
+      const Eigen::Vector3d p = points_tcp.row(i).transpose(), y = target.row(t * n + i).transpose();
+      ++mo.count;
+      mo.sum_p += p;
+      mo.sum_y += y;
+      mo.m += y * p.transpose();
+      mo.c += p.squaredNorm() + y.squaredNorm();
+    }
+  }
   w.poses.assign(h, kin::Pose::Identity());
   w.jacs.assign(h, kin::Jacobian::Zero(6, dof));
   w.twist_grad.assign(h, Vector6d::Zero());

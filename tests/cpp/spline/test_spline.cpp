@@ -152,7 +152,7 @@ TEST(JointTrajectory, TimingRespectsLimitsEverywhere) {
     traj.limit_ratios(v, a, &rv, &ra);
     EXPECT_LE(rv, 1.0);
     EXPECT_LE(ra, 1.0);
-    EXPECT_GT(std::max(rv, ra), 0.5) << "timing should not be needlessly slow";
+    EXPECT_GT(std::max(rv, ra), 0.999) << "the tightest limit is met: no needless slack";
     // Independent check by dense sampling.
     double q[7], qd[7], qdd[7];
     for (int s = 0; s <= 4000; ++s) {

@@ -17,9 +17,10 @@ class JointTrajectory {
   /// @throws std::invalid_argument on K = 0, mismatched sizes, NaN, or times not increasing.
   JointTrajectory(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const Eigen::MatrixXd>& waypoints);
 
-  /// Times at rest-to-rest durations chosen so that |q̇_j| ≤ v_max_j and |q̈_j| ≤ a_max_j everywhere:
-  /// segment durations start from the slowest joint's travel at full speed and are stretched where the
-  /// spline exceeds a limit, then the whole trajectory is scaled uniformly if any excess remains.
+  /// Times rest to rest so that |q̇_j| ≤ v_max_j and |q̈_j| ≤ a_max_j everywhere: segment durations
+  /// start from the slowest joint's travel at full speed and are stretched where the spline exceeds a
+  /// limit; then one uniform time scaling makes the tightest limit hold with equality.
+  /// Note: a cubic at rest at its ends has q̈ ≠ 0 there; `sample` returns q̈ = 0 once held.
   /// @param waypoints (K×N); @param velocity_limits, acceleration_limits (N), > 0.
   /// @throws std::invalid_argument on bad sizes, NaN, or limits that are not positive.
   static JointTrajectory time_parameterize(const Eigen::Ref<const Eigen::MatrixXd>& waypoints,

@@ -1,0 +1,144 @@
+// Bindings of d2f::traj (conversions only). Options are plain attribute bags: the Python layer
+// (d2f.plan) sets them from keywords whose names are the C++ field names.
+#include <d2f/traj/joint_plan.hpp>
+#include <d2f/traj/rigid_grasp.hpp>
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "bindings.hpp"
+
+namespace py = pybind11;
+
+namespace d2f::bindings {
+
+void bind_traj(py::module_& m) {
+  using namespace d2f::traj;
+
+  py::enum_<Algorithm>(m, "Algorithm", "Gradient-based local NLopt algorithms.")
+      .value("lbfgs", Algorithm::kLbfgs)
+      .value("slsqp", Algorithm::kSlsqp)
+      .value("mma", Algorithm::kMma)
+      .value("truncated_newton", Algorithm::kTruncatedNewton)
+      .value("variable_metric", Algorithm::kVariableMetric);
+  py::enum_<Initialisation>(m, "Initialisation")
+      .value("rigid_ik", Initialisation::kRigidIk, "Kabsch fit per step, then IK seeded by the step before")
+      .value("hold", Initialisation::kHold, "every q_t = q_0");
+  py::enum_<ManipulabilityKind>(m, "ManipulabilityKind")
+      .value("translational", ManipulabilityKind::kTranslational)
+      .value("full", ManipulabilityKind::kFull);
+  py::enum_<RigidGraspStatus>(m, "RigidGraspStatus")
+      .value("converged", RigidGraspStatus::kConverged)
+      .value("iteration_limit", RigidGraspStatus::kIterationLimit)
+      .value("failed", RigidGraspStatus::kFailed)
+      .value("invalid_input", RigidGraspStatus::kInvalidInput);
+
+  py::class_<RigidGraspOptions>(m, "RigidGraspOptions", "Settings of optimize_rigid_grasp; defaults are the paper's.")
+      .def(py::init<>())
+      .def_readwrite("w_f", &RigidGraspOptions::w_f, "flow-following weight (paper: 10)")
+      .def_readwrite("w_r", &RigidGraspOptions::w_r, "reachability weight (paper: 100)")
+      .def_readwrite("w_s", &RigidGraspOptions::w_s, "pose-smoothness weight (paper: 1)")
+      .def_readwrite("w_m", &RigidGraspOptions::w_m, "manipulability weight (paper: 0.01)")
+      .def_readwrite("rotation_weight", &RigidGraspOptions::rotation_weight, "rho: weight of theta^2 in C_s")
+      .def_readwrite("joint_limit_margin", &RigidGraspOptions::joint_limit_margin, "[rad]")
+      .def_readwrite("workspace_lower", &RigidGraspOptions::workspace_lower, "(3) [m]")
+      .def_readwrite("workspace_upper", &RigidGraspOptions::workspace_upper, "(3) [m]")
+      .def_readwrite("manipulability", &RigidGraspOptions::manipulability)
+      .def_readwrite("manipulability_epsilon", &RigidGraspOptions::manipulability_epsilon)
+      .def_readwrite("hard_joint_limits", &RigidGraspOptions::hard_joint_limits)
+      .def_readwrite("algorithm", &RigidGraspOptions::algorithm)
+      .def_readwrite("initialisation", &RigidGraspOptions::initialisation)
+      .def_readwrite("max_evaluations", &RigidGraspOptions::max_evaluations)
+      .def_readwrite("ftol_rel", &RigidGraspOptions::ftol_rel)
+      .def_readwrite("xtol_rel", &RigidGraspOptions::xtol_rel)
+      .def_readwrite("max_time", &RigidGraspOptions::max_time, "[s], 0 = none");
+
+  py::class_<CostTerms>(m, "CostTerms", "Weighted cost terms, summed over steps.")
+      .def_readonly("flow", &CostTerms::flow)
+      .def_readonly("reachability", &CostTerms::reachability)
+      .def_readonly("smoothness", &CostTerms::smoothness)
+      .def_readonly("manipulability", &CostTerms::manipulability)
+      .def_property_readonly("total", &CostTerms::total);
+
+  py::class_<RigidGraspResult>(m, "RigidGraspResult")
+      .def_readonly("status", &RigidGraspResult::status)
+      .def_readonly("message", &RigidGraspResult::message)
+      .def_readonly("q", &RigidGraspResult::q, "(H, N) optimised q_1..q_H")
+      .def_property_readonly("tcp_poses", [](const RigidGraspResult& r) { return poses_to_array(r.tcp_poses); },
+                             "(H, 4, 4)")
+      .def_readonly("iterations", &RigidGraspResult::iterations, "objective evaluations")
+      .def_readonly("initial_cost", &RigidGraspResult::initial_cost)
+      .def_readonly("cost", &RigidGraspResult::cost)
+      .def_readonly("mean_point_error", &RigidGraspResult::mean_point_error, "(H) [m], NaN where none visible")
+      .def_readonly("solve_time", &RigidGraspResult::solve_time, "[s]")
+      .def_property_readonly("success", &RigidGraspResult::success);
+
+  m.def(
+      "optimize_rigid_grasp",
+      [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
+         const Eigen::Ref<const PointRows>& points_tcp,
+         const py::array_t<double, py::array::c_style | py::array::forcecast>& target,
+         const py::array_t<bool, py::array::c_style | py::array::forcecast>& visible,
+         const RigidGraspOptions& options) {
+        if (target.ndim() != 3 || target.shape(2) != 3) {
+          throw std::invalid_argument("expected target of shape (H, n, 3), got ndim " + std::to_string(target.ndim()));
+        }
+        if (visible.ndim() != 2) {
+          throw std::invalid_argument("expected visible of shape (H, n), got ndim " + std::to_string(visible.ndim()));
+        }
+        const Eigen::Map<const PointRows> tg(target.data(), target.shape(0) * target.shape(1), 3);
+        const Eigen::Map<const VisibleMask> vis(visible.data(), visible.shape(0), visible.shape(1));
+        if (target.shape(0) != visible.shape(0) || target.shape(1) != visible.shape(1)) {
+          throw std::invalid_argument("target is (" + std::to_string(target.shape(0)) + ", " +
+                                      std::to_string(target.shape(1)) + ", 3) but visible is (" +
+                                      std::to_string(visible.shape(0)) + ", " + std::to_string(visible.shape(1)) + ")");
+        }
+        py::gil_scoped_release release;
+        return optimize_rigid_grasp(robot, q0, points_tcp, tg, vis, options);
+      },
+      py::arg("robot"), py::arg("q0"), py::arg("points_tcp"), py::arg("target"), py::arg("visible"),
+      py::arg("options") = RigidGraspOptions{},
+      "Optimise q_1..q_H so grasped points (n, 3) in the TCP frame follow target (H, n, 3) where visible (H, n).");
+
+  py::enum_<JointPlanStatus>(m, "JointPlanStatus")
+      .value("ok", JointPlanStatus::kOk)
+      .value("ik_failed", JointPlanStatus::kIkFailed)
+      .value("invalid_input", JointPlanStatus::kInvalidInput);
+
+  py::class_<JointPlanOptions>(m, "JointPlanOptions", "Settings of make_joint_plan.")
+      .def(py::init<>())
+      .def_readwrite("resample", &JointPlanOptions::resample)
+      .def_readwrite("acceleration_limits", &JointPlanOptions::acceleration_limits, "(N) [rad/s^2]")
+      .def_readwrite("velocity_scale", &JointPlanOptions::velocity_scale)
+      .def_readwrite("acceleration_scale", &JointPlanOptions::acceleration_scale)
+      .def_readwrite("ik", &JointPlanOptions::ik)
+      .def_readwrite("max_joint_step", &JointPlanOptions::max_joint_step, "[rad]");
+
+  py::class_<JointPlan>(m, "JointPlan")
+      .def_readonly("status", &JointPlan::status)
+      .def_readonly("message", &JointPlan::message)
+      .def_property_readonly("tcp_poses", [](const JointPlan& p) { return poses_to_array(p.tcp_poses); }, "(K, 4, 4)")
+      .def_readonly("waypoints", &JointPlan::waypoints, "(K, N)")
+      .def_readonly("ik_position_error", &JointPlan::ik_position_error, "(K) [m]")
+      .def_readonly("ik_orientation_error", &JointPlan::ik_orientation_error, "(K) [rad]")
+      .def_readonly("trajectory", &JointPlan::trajectory)
+      .def_property_readonly("success", &JointPlan::success);
+
+  m.def(
+      "make_joint_plan",
+      [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
+         const py::array_t<double, py::array::c_style | py::array::forcecast>& tcp_poses,
+         const JointPlanOptions& options) {
+        const auto poses = poses_from_array(tcp_poses, "tcp_poses");
+        py::gil_scoped_release release;
+        return make_joint_plan(robot, q0, poses, options);
+      },
+      py::arg("robot"), py::arg("q0"), py::arg("tcp_poses"), py::arg("options"),
+      "Spline + 1 cm / 20 deg resampling of the TCP poses from fk(q0), IK chain, timing within limits.");
+}
+
+}  // namespace d2f::bindings

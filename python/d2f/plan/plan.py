@@ -1,0 +1,146 @@
+"""`Plan`: an executable joint plan with its provenance, saved and loaded as one ``.npz`` file."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from d2f import _core
+
+__all__ = ["Plan", "FORMAT_VERSION"]
+
+FORMAT_VERSION = 1
+_OPT_ARRAYS = ("q", "tcp_poses", "mean_point_error")
+
+
+@dataclass
+class Plan:
+    """Joint waypoints with times, TCP poses, the optimisation that produced them, and a status.
+
+    ``status`` is ``"ok"`` when the optimisation converged (or hit its iteration limit with a usable
+    result) and every waypoint has an IK solution; otherwise ``"optimisation_failed"`` or
+    ``"ik_failed"``, with ``message`` saying why.
+    """
+
+    times: np.ndarray  # (K,) [s]
+    waypoints: np.ndarray  # (K, N) [rad]
+    tcp_poses: np.ndarray  # (K, 4, 4)
+    joint_names: list[str]
+    status: str = "ok"
+    message: str = ""
+    optimisation: dict[str, Any] = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.times = np.asarray(self.times, dtype=np.float64)
+        self.waypoints = np.asarray(self.waypoints, dtype=np.float64)
+        self.tcp_poses = np.asarray(self.tcp_poses, dtype=np.float64)
+        k = self.times.shape[0] if self.times.ndim == 1 else -1
+        if k < 1 or self.waypoints.ndim != 2 or self.waypoints.shape[0] != k or self.tcp_poses.shape != (k, 4, 4):
+            raise ValueError(f"inconsistent plan: times {self.times.shape}, waypoints {self.waypoints.shape}, "
+                             f"tcp_poses {self.tcp_poses.shape}")
+        if len(self.joint_names) != self.waypoints.shape[1]:
+            raise ValueError(f"{len(self.joint_names)} joint names for {self.waypoints.shape[1]} joints")
+        self._trajectory = _core.JointTrajectory(self.times, self.waypoints)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0])
+
+    @property
+    def trajectory(self) -> _core.JointTrajectory:
+        """The C++ sampler of this plan (the one the simulator and the controller use)."""
+        return self._trajectory
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at times t [s], each (len(t), N); before/after the plan it holds the ends at rest."""
+        return self._trajectory.sample(np.atleast_1d(np.asarray(t, dtype=np.float64)))
+
+    @classmethod
+    def from_results(cls, robot, q0, result, joint_plan, metadata: dict | None = None) -> "Plan":
+        ok_opt = result.status in (_core.RigidGraspStatus.converged, _core.RigidGraspStatus.iteration_limit)
+        if not ok_opt:
+            status, message = "optimisation_failed", result.message
+        elif not joint_plan.success:
+            status, message = "ik_failed", joint_plan.message
+        else:
+            status, message = "ok", ""
+        optimisation = {
+            "status": result.status.name,
+            "message": result.message,
+            "iterations": int(result.iterations),
+            "solve_time": float(result.solve_time),
+            "cost": {k: float(getattr(result.cost, k)) for k in ("flow", "reachability", "smoothness", "manipulability", "total")},
+            "initial_cost": float(result.initial_cost.total),
+            "q0": np.asarray(q0, dtype=np.float64).tolist(),
+            "q": np.asarray(result.q),
+            "tcp_poses": np.asarray(result.tcp_poses),
+            "mean_point_error": np.asarray(result.mean_point_error),
+        }
+        return cls(times=joint_plan.trajectory.times, waypoints=joint_plan.waypoints, tcp_poses=joint_plan.tcp_poses,
+                   joint_names=list(robot.joint_names), status=status, message=message, optimisation=optimisation,
+                   metadata=dict(metadata or {}))
+
+    # --- files ---------------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Writes ``path`` (.npz) atomically: a temporary file in the same folder, then a rename."""
+        path = Path(path)
+        arrays = {"times": self.times, "waypoints": self.waypoints, "tcp_poses": self.tcp_poses}
+        opt_meta = {}
+        for key, value in self.optimisation.items():
+            if key in _OPT_ARRAYS:
+                arrays[f"optimisation/{key}"] = np.asarray(value, dtype=np.float64)
+            else:
+                opt_meta[key] = value
+        meta = {"format": "d2f.plan", "format_version": FORMAT_VERSION, "joint_names": self.joint_names,
+                "status": self.status, "message": self.message, "optimisation": opt_meta, "metadata": self.metadata}
+        arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Plan":
+        """Reads a plan written by `save`; checks the format version and the shapes."""
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"no plan file at {path}")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(bytes(data["meta"]).decode())
+                arrays = {k: data[k] for k in data.files if k != "meta"}
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as e:
+            raise ValueError(f"{path} is not a readable d2f plan file: {e}") from e
+        if meta.get("format") != "d2f.plan":
+            raise ValueError(f"{path} is not a d2f plan file")
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{path} has plan format version {meta.get('format_version')}, this d2f reads {FORMAT_VERSION}")
+        optimisation = dict(meta.get("optimisation", {}))
+        for key in _OPT_ARRAYS:
+            if f"optimisation/{key}" in arrays:
+                optimisation[key] = arrays[f"optimisation/{key}"]
+        for key in ("times", "waypoints", "tcp_poses"):
+            if key not in arrays:
+                raise ValueError(f"{path} lacks the array {key!r}")
+        return cls(times=arrays["times"], waypoints=arrays["waypoints"], tcp_poses=arrays["tcp_poses"],
+                   joint_names=list(meta["joint_names"]), status=meta["status"], message=meta.get("message", ""),
+                   optimisation=optimisation, metadata=meta.get("metadata", {}))

@@ -1,0 +1,100 @@
+"""Rigid-grasp planning: the C++ optimiser and joint planner behind keyword arguments, and the whole
+chain from a 3D object flow to an executable `Plan` (paper Sec. III-C "Real-World Domain", appendix
+"Real World Planning Details")."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from d2f import _core
+from d2f.plan.align import time_align
+from d2f.plan.plan import Plan
+
+__all__ = ["optimize_rigid_grasp", "make_joint_plan", "plan_rigid_grasp"]
+
+
+def _options(cls, overrides: dict[str, Any], where: str):
+    opts = cls()
+    for key, value in overrides.items():
+        if not hasattr(opts, key) or key.startswith("_"):
+            fields = sorted(k for k in dir(opts) if not k.startswith("_"))
+            raise ValueError(f"unknown {where} option {key!r}; known options: {', '.join(fields)}")
+        if isinstance(value, str):  # enums by name: algorithm="slsqp", initialisation="hold", ...
+            enum = type(getattr(opts, key))
+            if not hasattr(enum, "__members__") or value not in enum.__members__:
+                raise ValueError(f"{where} option {key}={value!r} is not one of {list(getattr(enum, '__members__', {}))}")
+            value = enum.__members__[value]
+        setattr(opts, key, value)
+    return opts
+
+
+def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _core.RigidGraspResult:
+    """Optimise q_1..q_H so that points fixed in the TCP frame follow the target flow.
+
+    ``points_tcp`` (n, 3) [m] in the TCP frame; ``target`` (H, n, 3) [m] in the robot frame;
+    ``visible`` (H, n) bool. Keyword options are the fields of `RigidGraspOptions` (``w_f=10, w_r=100,
+    w_s=1, w_m=0.01`` as in the paper; ``algorithm="lbfgs"``, ``max_evaluations``, …).
+    Raises ValueError on invalid input; other outcomes are the result's ``status``.
+    """
+    opts = _options(_core.RigidGraspOptions, options, "optimize_rigid_grasp")
+    points_tcp = np.ascontiguousarray(points_tcp, dtype=np.float64)
+    if points_tcp.ndim != 2 or points_tcp.shape[1] != 3:
+        raise ValueError(f"expected points_tcp of shape (n, 3), got {points_tcp.shape}")
+    visible = np.asarray(visible)
+    if visible.dtype != np.bool_:
+        raise ValueError(f"expected visible as bool, got {visible.dtype}")
+    result = _core.optimize_rigid_grasp(robot, np.asarray(q0, dtype=np.float64), points_tcp,
+                                        np.asarray(target, dtype=np.float64), visible, opts)
+    if result.status == _core.RigidGraspStatus.invalid_input:
+        raise ValueError(result.message)
+    return result
+
+
+def make_joint_plan(robot, q0, tcp_poses, *, acceleration_limits=None, robot_name: str = "franka_panda",
+                    min_distance: float = 0.01, min_angle: float = np.radians(20.0), velocity_scale: float = 0.5,
+                    acceleration_scale: float = 0.5, max_joint_step: float = 0.5) -> _core.JointPlan:
+    """Spline-fit and resample (paper: 1 cm / 20°) the TCP path from fk(q0) through ``tcp_poses``,
+    solve IK along it, and time it within the velocity limits (URDF) and acceleration limits
+    (``acceleration_limits`` or the robot's ``limits.json``), scaled by the given fractions."""
+    from d2f import robots
+
+    opts = _core.JointPlanOptions()
+    if acceleration_limits is None:
+        acceleration_limits = robots.limits(robot_name)["acceleration"]
+    opts.acceleration_limits = np.asarray(acceleration_limits, dtype=np.float64)
+    opts.resample = _core.ResampleOptions(min_distance=min_distance, min_angle=min_angle)
+    opts.velocity_scale = velocity_scale
+    opts.acceleration_scale = acceleration_scale
+    opts.max_joint_step = max_joint_step
+    plan = _core.make_joint_plan(robot, np.asarray(q0, dtype=np.float64), np.asarray(tcp_poses, dtype=np.float64), opts)
+    if plan.status == _core.JointPlanStatus.invalid_input:
+        raise ValueError(plan.message)
+    return plan
+
+
+def plan_rigid_grasp(robot, q0, points, visible, *, steps: int = 64, align: str = "uniform",
+                     joint_plan: dict[str, Any] | None = None, **options) -> Plan:
+    """From a grasp to an executable plan: attach the flow's frame-0 points to the TCP at q0, align the
+    flow to ``steps`` plan steps, optimise, resample and time the motion.
+
+    ``points`` (T, n, 3) and ``visible`` (T, n) are the object flow in the robot frame; q0 is the grasp
+    configuration (the object held). Points not visible at frame 0 are not attached (their TCP-frame
+    position is unknown). ``options`` go to `optimize_rigid_grasp`, ``joint_plan`` to `make_joint_plan`.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    visible = np.asarray(visible)
+    if points.ndim != 3 or visible.shape != points.shape[:2]:
+        raise ValueError(f"expected points (T, n, 3) and visible (T, n), got {points.shape} and {visible.shape}")
+    attached = visible[0].astype(bool)
+    if attached.sum() == 0:
+        raise ValueError("no flow point is visible at frame 0: nothing can be attached to the gripper")
+    q0 = np.asarray(q0, dtype=np.float64)
+    tcp0 = robot.fk(q0)
+    points_tcp = (points[0, attached] - tcp0[:3, 3]) @ tcp0[:3, :3]
+    target, target_visible = time_align(points[:, attached], visible[:, attached].astype(bool), steps, align)
+    result = optimize_rigid_grasp(robot, q0, points_tcp, target, target_visible, **options)
+    jp = make_joint_plan(robot, q0, result.tcp_poses, **(joint_plan or {}))
+    return Plan.from_results(robot, q0, result, jp, metadata={"steps": steps, "align": align,
+                                                                "attached_points": int(attached.sum())})
