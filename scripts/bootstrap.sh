@@ -11,6 +11,7 @@ packages=(
   libtinyxml2-dev libtinyxml-dev                  # XML, needed by the kdl_parser headers
   libnlopt-cxx-dev                                # trajectory optimisation
   libbullet-dev libbullet-extras-dev              # physics
+  libyaml-cpp-dev                                 # scene files (sim)
   libpcl-dev                                      # point clouds, normals, grasp candidates
   libgtest-dev nlohmann-json3-dev                 # C++ tests (GoogleTest; JSON fixtures)
   libusb-1.0-0                                    # runtime need of the open3d-cpu wheel

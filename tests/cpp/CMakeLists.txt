@@ -18,3 +18,6 @@ d2f_add_test(test_kin kin/test_robot_model.cpp kin/test_ik.cpp kin/test_errors.c
 d2f_add_test(test_kin_alloc kin/test_no_alloc.cpp)
 d2f_add_test(test_traj traj/test_rigid_grasp.cpp)
 d2f_add_test(test_spline spline/test_spline.cpp)
+d2f_add_test(test_traj_alloc traj/test_no_alloc.cpp)
+d2f_add_test(test_sim sim/test_scene.cpp sim/test_physics.cpp sim/test_render.cpp)
+target_compile_definitions(test_sim PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")

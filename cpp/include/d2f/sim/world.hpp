@@ -1,0 +1,196 @@
+#pragma once
+/// @file
+/// The Bullet world of a scene: rigid objects, articulated objects and the Franka as multibodies,
+/// joint position control with effort limits, physical grasping by finger contact and friction, the
+/// push primitive, RGB-D-segmentation rendering on the CPU, save/restore of the full state and the
+/// task's success test.
+///
+/// Model vs workspace (STYLE.md 6): the sampled `Scene` is the immutable model; the World owns the
+/// simulation state and the render buffers. Stepping does not allocate after the first contacts.
+/// Determinism: single-threaded, fixed step; the same scene, seed and calls give bit-identical states
+/// and images. One World must not be used from two threads at once.
+
+#include <d2f/sim/scene.hpp>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace d2f::sim {
+
+/// One rendered view. Row-major images, H = `height`, W = `width`.
+struct RgbdImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;  ///< H×W×3 RGB
+  std::vector<float> depth;       ///< H×W z-depth along the optical axis [m], 0 where nothing is hit
+  std::vector<std::int32_t> seg;  ///< H×W segmentation id (0 = nothing; see World::segmentation_labels)
+};
+
+/// How a long action (trajectory, gripper, push) ended. Failure is a value (STYLE.md 10).
+enum class ActionStatus {
+  kCompleted,  ///< ran to the end
+  kBlocked,    ///< did not start: the pusher's start pose overlaps an object
+  kUnstable,   ///< the simulation produced a non-finite or exploding state; the world was restored
+};
+
+/// Result of `World::follow_trajectory`.
+struct TrajectoryResult {
+  ActionStatus status = ActionStatus::kCompleted;
+  int steps = 0;                      ///< physics steps taken
+  double max_tracking_error = 0.0;    ///< max over steps of ‖q_ref − q‖∞ [rad]
+  double final_tracking_error = 0.0;  ///< ‖q_end − q‖∞ after settling [rad]
+};
+
+/// Result of `World::push`.
+struct PushResult {
+  ActionStatus status = ActionStatus::kCompleted;
+  int steps = 0;
+  double distance = 0.0;  ///< distance travelled by the pusher along the push [m]
+};
+
+/// Result of `World::success`.
+struct TaskResult {
+  bool success = false;
+  double value = 0.0;      ///< the judged quantity: Push-T position error [m]; oven/door angle [rad]; drawer fraction; bread: distance to the bowl axis [m]
+  double value2 = 0.0;     ///< Push-T angle error [rad]; bread: height above the bowl frame [m]
+  std::string message;     ///< a sentence saying what was measured
+};
+
+/// Full dynamic state of a world (poses, velocities, joint states, controller targets, time).
+/// Opaque values; restore it only into a world built from the same scene and seed.
+struct WorldState {
+  double time = 0.0;
+  std::vector<double> values;
+};
+
+/// Settings of `World::follow_trajectory`.
+struct TrajectoryOptions {
+  double settle_time = 0.25;  ///< [s] held at the last waypoint after the end
+  double kp = 0.3;            ///< position gain of Bullet's joint motor (fraction of the error per step)
+  double kd = 1.0;            ///< velocity gain
+};
+
+/// Gripper modes.
+struct GripperResult {
+  int steps = 0;
+  double width = 0.0;  ///< finger opening at the end [m]
+};
+
+class World {
+ public:
+  /// Builds the world of `sample_scene(scene, seed)`.
+  /// @throws std::invalid_argument if the robot URDF cannot be loaded or a mesh cannot be read.
+  static World from_scene(const Scene& scene, std::uint64_t seed = 0);
+  /// Loads, samples and builds a scene file. @throws as `load_scene_file` and `from_scene`.
+  static World from_scene_file(const std::string& path, std::uint64_t seed = 0,
+                               const SceneOptions& options = SceneOptions{});
+
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+  ~World();
+
+  /// The sampled scene this world was built from.
+  const Scene& scene() const;
+  /// Simulated time [s] and the fixed step [s].
+  double time() const;
+  double timestep() const;
+
+  /// Advances the simulation by `steps` fixed steps, holding the current controller targets.
+  /// @throws std::invalid_argument if steps < 0.
+  void step(int steps = 1);
+
+  // ---- rigid bodies
+  /// Names of the rigid bodies (scene order).
+  std::vector<std::string> body_names() const;
+  /// Pose of a rigid body's frame in the world. @throws std::invalid_argument for an unknown name.
+  Pose body_pose(const std::string& body) const;
+  /// (6) twist of a rigid body [v (of its frame origin); ω], world axes.
+  Eigen::Matrix<double, 6, 1> body_velocity(const std::string& body) const;
+  /// Places a rigid body at rest (setting up initial states; not an action).
+  void set_body_pose(const std::string& body, const Pose& pose);
+  /// Applies a force [N] at a world point [m] to a body or an articulation link during the next step.
+  /// `link` is "" for a rigid body or an articulation's base. @throws on unknown names or a non-finite input.
+  void apply_force(const std::string& object, const std::string& link, const Eigen::Vector3d& force,
+                   const Eigen::Vector3d& point);
+
+  // ---- articulated objects
+  std::vector<std::string> articulation_names() const;
+  /// Joint names of an articulation, in link order.
+  std::vector<std::string> joint_names(const std::string& articulation) const;
+  /// Joint positions [rad or m] and velocities of an articulation, in link order.
+  Eigen::VectorXd joint_positions(const std::string& articulation) const;
+  Eigen::VectorXd joint_velocities(const std::string& articulation) const;
+  /// Pose of an articulation's link frame ("base" for the base) in the world.
+  Pose link_pose(const std::string& articulation, const std::string& link) const;
+  /// Sets joint positions at rest (setting up initial states). @throws on a bad size or NaN.
+  void set_joint_positions(const std::string& articulation, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+  // ---- robot
+  bool has_robot() const;
+  /// T_world_robot.
+  Pose robot_base_pose() const;
+  /// (7) arm joint positions and velocities.
+  Eigen::VectorXd robot_q() const;
+  Eigen::VectorXd robot_qd() const;
+  /// Finger opening (sum of the two finger joints) [m].
+  double gripper_width() const;
+  /// Pose of a robot link (URDF name, e.g. "panda_grasptarget") in the world.
+  Pose robot_link_pose(const std::string& link) const;
+  /// Resets the arm to `q` (7) at rest and makes it the position target (setup, not an action).
+  void set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q);
+  /// Follows a timed joint trajectory with Bullet joint motors limited by the URDF efforts:
+  /// the reference is the piecewise-cubic (Hermite, finite-difference tangents) interpolation of
+  /// the waypoints, fed forward as position and velocity targets each step.
+  /// @param times (K) strictly increasing [s], times[0] ≥ 0 (relative to now)
+  /// @param q (K×7) [rad] within the joint limits
+  /// @throws std::invalid_argument on bad shapes, NaN, non-increasing times, or no robot.
+  TrajectoryResult follow_trajectory(const Eigen::Ref<const Eigen::VectorXd>& times,
+                                     const Eigen::Ref<const Eigen::MatrixXd>& q,
+                                     const TrajectoryOptions& options = TrajectoryOptions{});
+  /// Opens the fingers to `width` [m] (0 … 0.08) and waits up to `duration` [s] for them to get there.
+  GripperResult gripper_open(double width = 0.08, double duration = 0.5);
+  /// Closes the fingers with `force` [N] per finger (effort-limited motors; grasping is by contact
+  /// and friction) and keeps squeezing afterwards until the gripper is opened.
+  GripperResult gripper_close(double force = 40.0, double duration = 0.6);
+
+  // ---- push primitive (paper Sec. III-C)
+  /// Lowers the pusher at (c_x, c_y), moves it by `distance` along the unit direction
+  /// (dir_x, dir_y) at the scene's pusher speed, then lifts it away.
+  /// @throws std::invalid_argument if the scene has no pusher, the direction is zero, distance < 0 or NaN.
+  PushResult push(double c_x, double c_y, double dir_x, double dir_y, double distance);
+
+  // ---- cameras
+  const std::vector<Camera>& cameras() const;
+  /// Index of a named camera. @throws std::invalid_argument listing the cameras.
+  int camera_index(const std::string& name) const;
+  /// Renders RGB, depth and segmentation from a camera (headless, CPU, deterministic).
+  RgbdImage render(const Camera& camera) const;
+  /// As above into `out`; allocation-free when `out` already has the camera's size.
+  void render(const Camera& camera, RgbdImage& out) const;
+  /// Segmentation id → label ("" for 0, "table", "oven/door", "robot/panda_link3", "pusher").
+  const std::vector<std::string>& segmentation_labels() const;
+  /// Segmentation id of a rigid body, or of an articulation link ("base" for its base).
+  int segmentation_id(const std::string& object, const std::string& link = "") const;
+
+  // ---- state and task
+  WorldState save_state() const;
+  /// Restores a state from `save_state` of this world, and rebuilds the collision caches, so what
+  /// follows a restore is the same whenever the same state is restored.
+  /// @throws std::invalid_argument if the state does not belong to this world's scene.
+  void restore_state(const WorldState& state);
+  /// The task's success test (paper thresholds). @throws d2f::Error if the scene has no task.
+  TaskResult success() const;
+
+  struct Impl;
+
+ private:
+  explicit World(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace d2f::sim

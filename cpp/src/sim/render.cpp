@@ -1,0 +1,212 @@
+// The CPU rasteriser: z-buffer pass (exact plane depth by interpolating 1/z, which is affine in the
+// image for planar triangles), then a deferred shading pass (solid procedural texture + Lambert).
+#include "internal.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+namespace d2f::sim::detail {
+namespace {
+
+inline std::uint32_t hash3(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
+  std::uint32_t h = seed * 0x9E3779B1u;
+  h ^= static_cast<std::uint32_t>(x) * 0x85EBCA77u;
+  h = (h ^ (h >> 15)) * 0x2C1B3C6Du;
+  h ^= static_cast<std::uint32_t>(y) * 0xC2B2AE3Du;
+  h = (h ^ (h >> 13)) * 0x297A2D39u;
+  h ^= static_cast<std::uint32_t>(z) * 0x27D4EB2Fu;
+  h = (h ^ (h >> 16)) * 0x85EBCA6Bu;
+  return h ^ (h >> 13);
+}
+
+inline float lattice(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
+  return static_cast<float>(hash3(x, y, z, seed) & 0xFFFFFF) * (1.0f / 16777215.0f);
+}
+
+// Trilinear value noise in [0, 1].
+float value_noise(const Eigen::Vector3f& p, std::uint32_t seed) {
+  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy), iz = static_cast<std::int32_t>(fz);
+  float tx = p.x() - fx, ty = p.y() - fy, tz = p.z() - fz;
+  tx = tx * tx * (3 - 2 * tx);
+  ty = ty * ty * (3 - 2 * ty);
+  tz = tz * tz * (3 - 2 * tz);
+  auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+  const float c00 = lerp(lattice(ix, iy, iz, seed), lattice(ix + 1, iy, iz, seed), tx);
+  const float c10 = lerp(lattice(ix, iy + 1, iz, seed), lattice(ix + 1, iy + 1, iz, seed), tx);
+  const float c01 = lerp(lattice(ix, iy, iz + 1, seed), lattice(ix + 1, iy, iz + 1, seed), tx);
+  const float c11 = lerp(lattice(ix, iy + 1, iz + 1, seed), lattice(ix + 1, iy + 1, iz + 1, seed), tx);
+  return lerp(lerp(c00, c10, ty), lerp(c01, c11, ty), tz);
+}
+
+}  // namespace
+
+Eigen::Vector3f texture_colour(const Material& m, const Eigen::Vector3f& p) {
+  const Eigen::Vector3f c1 = m.color.cast<float>(), c2 = m.color2.cast<float>();
+  const float s = static_cast<float>(m.texture_scale);
+  const Eigen::Vector3f q = p / s;
+  switch (m.pattern) {
+    case TexturePattern::kSolid:
+      return c1;
+    case TexturePattern::kChecker: {
+      // Checker cells (corners to track) with a little noise so cells are not identical.
+      const int parity = (static_cast<int>(std::floor(q.x() + 1e-3f)) + static_cast<int>(std::floor(q.y() + 1e-3f)) +
+                          static_cast<int>(std::floor(q.z() + 1e-3f))) & 1;
+      const float n = 0.85f + 0.3f * value_noise(q * 0.5f, m.texture_seed);
+      return ((parity ? c1 : c2) * n).cwiseMin(1.0f);
+    }
+    case TexturePattern::kNoise: {
+      const float n = 0.6f * value_noise(q, m.texture_seed) + 0.4f * value_noise(q * 2.7f, m.texture_seed + 17);
+      return c1 + (c2 - c1) * n;
+    }
+    case TexturePattern::kWood: {
+      // Rings around the local y axis, perturbed by noise: grain lines across a board.
+      const float r = std::sqrt(q.x() * q.x() + q.z() * q.z()) * 0.8f + 1.5f * value_noise(q * 0.6f, m.texture_seed);
+      const float ring = r - std::floor(r);
+      const float t = 0.5f + 0.5f * std::cos(6.2831853f * ring);
+      return c1 + (c2 - c1) * (t * t);
+    }
+  }
+  return c1;
+}
+
+void Rasterizer::render(const std::vector<RenderItem>& items, const std::vector<Pose>& part_poses, const std::vector<bool>& hidden,
+                        const Camera& camera, RgbdImage& out) {
+  const int W = camera.width, H = camera.height;
+  const std::size_t N = static_cast<std::size_t>(W) * H;
+  out.width = W;
+  out.height = H;
+  out.rgb.resize(N * 3);
+  out.depth.resize(N);
+  out.seg.resize(N);
+  zinv_.assign(N, 0.0f);
+  item_.assign(N, -1);
+  tri_.resize(N);
+
+  const float fx = static_cast<float>(camera.K(0, 0)), fy = static_cast<float>(camera.K(1, 1));
+  const float cx = static_cast<float>(camera.K(0, 2)), cy = static_cast<float>(camera.K(1, 2));
+  const float skew = static_cast<float>(camera.K(0, 1));
+  const float znear = static_cast<float>(camera.near), zfar = static_cast<float>(camera.far);
+  const Eigen::Matrix4d T_cam_world = camera.T_robot_cam.inverse();
+
+  std::size_t total_tris = 0;
+  for (const auto& it : items) total_tris += it.mesh.triangles.size();
+  normals_.resize(total_tris);
+  part_from_cam_.resize(items.size());
+
+  std::size_t tri_base = 0;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    const RenderItem& item = items[k];
+    const std::size_t ntri = item.mesh.triangles.size();
+    if (hidden[item.part]) {
+      tri_base += ntri;
+      continue;
+    }
+    const Eigen::Matrix4d T_cam_part = T_cam_world * part_poses[item.part];
+    const Eigen::Matrix4d T_part_cam = T_cam_part.inverse();
+    part_from_cam_[k] = T_part_cam.topRows<3>().cast<float>();
+    const Eigen::Matrix3f R = T_cam_part.block<3, 3>(0, 0).cast<float>();
+    const Eigen::Vector3f t = T_cam_part.block<3, 1>(0, 3).cast<float>();
+    cam_.resize(item.mesh.vertices.size());
+    for (std::size_t i = 0; i < cam_.size(); ++i) cam_[i] = R * item.mesh.vertices[i] + t;
+
+    for (std::size_t ti = 0; ti < ntri; ++ti) {
+      const auto& tri = item.mesh.triangles[ti];
+      Eigen::Vector3f poly[4];
+      int np = 0;
+      // Clip against the near plane (Sutherland–Hodgman, one plane).
+      for (int e = 0; e < 3; ++e) {
+        const Eigen::Vector3f& a = cam_[tri[e]];
+        const Eigen::Vector3f& b = cam_[tri[(e + 1) % 3]];
+        const bool ain = a.z() >= znear, bin = b.z() >= znear;
+        if (ain) poly[np++] = a;
+        if (ain != bin) poly[np++] = a + (b - a) * ((znear - a.z()) / (b.z() - a.z()));
+      }
+      const Eigen::Vector3f& v0 = cam_[tri[0]];
+      Eigen::Vector3f n = (cam_[tri[1]] - v0).cross(cam_[tri[2]] - v0);
+      const float nn = n.norm();
+      normals_[tri_base + ti] = nn > 0 ? Eigen::Vector3f(n / nn) : Eigen::Vector3f(0, 0, -1);
+      if (np < 3 || nn <= 0) continue;
+      // Project.
+      float px[4], py[4], pw[4];
+      bool beyond = true;
+      for (int i = 0; i < np; ++i) {
+        pw[i] = 1.0f / poly[i].z();
+        px[i] = fx * poly[i].x() * pw[i] + skew * poly[i].y() * pw[i] + cx;
+        py[i] = fy * poly[i].y() * pw[i] + cy;
+        beyond = beyond && poly[i].z() > zfar;
+      }
+      if (beyond) continue;
+      for (int f = 1; f + 1 < np; ++f) {
+        const int a = 0, b = f, c = f + 1;
+        const float area = (px[b] - px[a]) * (py[c] - py[a]) - (py[b] - py[a]) * (px[c] - px[a]);
+        if (std::abs(area) < 1e-12f) continue;
+        const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({px[a], px[b], px[c]}))));
+        const int x1 = std::min(W - 1, static_cast<int>(std::floor(std::max({px[a], px[b], px[c]}))));
+        const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({py[a], py[b], py[c]}))));
+        const int y1 = std::min(H - 1, static_cast<int>(std::floor(std::max({py[a], py[b], py[c]}))));
+        if (x0 > x1 || y0 > y1) continue;
+        const float inv = 1.0f / area;
+        // Edge functions w_a, w_b, w_c, normalised so they sum to 1; stepped in x.
+        const float ea_dx = -(py[c] - py[b]) * inv, eb_dx = -(py[a] - py[c]) * inv;
+        for (int y = y0; y <= y1; ++y) {
+          const float fyp = static_cast<float>(y);
+          const float fx0 = static_cast<float>(x0);
+          float wa = ((px[c] - px[b]) * (fyp - py[b]) - (py[c] - py[b]) * (fx0 - px[b])) * inv;
+          float wb = ((px[a] - px[c]) * (fyp - py[c]) - (py[a] - py[c]) * (fx0 - px[c])) * inv;
+          std::size_t idx = static_cast<std::size_t>(y) * W + x0;
+          for (int x = x0; x <= x1; ++x, ++idx, wa += ea_dx, wb += eb_dx) {
+            const float wc = 1.0f - wa - wb;
+            if (wa < -1e-6f || wb < -1e-6f || wc < -1e-6f) continue;
+            const float zi = wa * pw[a] + wb * pw[b] + wc * pw[c];
+            if (zi > zinv_[idx] && zi > 1.0f / zfar) {
+              zinv_[idx] = zi;
+              item_[idx] = static_cast<std::int32_t>(k);
+              tri_[idx] = static_cast<std::int32_t>(tri_base + ti);
+            }
+          }
+        }
+      }
+    }
+    tri_base += ntri;
+  }
+
+  // Shading: light from above and a little behind the camera, given in the robot frame.
+  const Eigen::Vector3f light_world = Eigen::Vector3f(0.3f, -0.2f, 1.0f).normalized();
+  const Eigen::Vector3f light = (T_cam_world.block<3, 3>(0, 0).cast<float>() * light_world).normalized();
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const std::size_t idx = static_cast<std::size_t>(y) * W + x;
+      std::uint8_t* rgb = &out.rgb[idx * 3];
+      const int k = item_[idx];
+      if (k < 0) {
+        out.depth[idx] = 0.0f;
+        out.seg[idx] = 0;
+        rgb[0] = 30; rgb[1] = 32; rgb[2] = 36;
+        continue;
+      }
+      // Exact ray–plane depth of the triangle hit: z = d / (n · ray).
+      const float z = 1.0f / zinv_[idx];
+      out.depth[idx] = z;
+      out.seg[idx] = items[k].seg_id;
+      const float yn = (static_cast<float>(y) - cy) / fy;
+      const float xn = (static_cast<float>(x) - cx - skew * yn) / fx;
+      const Eigen::Vector3f pc(xn * z, yn * z, z);
+      const Eigen::Vector3f pp = part_from_cam_[k].leftCols<3>() * pc + part_from_cam_[k].col(3);
+      Eigen::Vector3f n = normals_[tri_[idx]];
+      if (n.dot(pc) > 0) n = -n;  // two-sided
+      const float lambert = std::max(0.0f, n.dot(light));
+      const float shade = 0.35f + 0.65f * lambert;
+      const Eigen::Vector3f c = texture_colour(items[k].material, pp) * shade;
+      for (int ch = 0; ch < 3; ++ch) rgb[ch] = static_cast<std::uint8_t>(std::lround(std::clamp(c[ch], 0.0f, 1.0f) * 255.0f));
+    }
+  }
+}
+
+}  // namespace d2f::sim::detail
