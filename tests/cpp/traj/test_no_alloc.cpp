@@ -1,0 +1,60 @@
+// The trajectory-optimisation objective (with gradient) and the joint-trajectory sampler do not touch
+// the heap after construction (STYLE.md 6): a counting global operator new proves it.
+#include <d2f/spline/joint_trajectory.hpp>
+#include <d2f/traj/rigid_grasp.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "alloc_counter.hpp"
+#include "test_support.hpp"
+
+namespace d2f {
+namespace {
+
+TEST(NoAlloc, RigidGraspObjectiveEvaluate) {
+  const kin::RobotModel m = test::panda();
+  const int h = 16, n = 50;
+  const Eigen::VectorXd q0 = (m.lower() + m.upper()) / 2;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  traj::PointRows pts(n, 3), target(h * n, 3);
+  for (int i = 0; i < pts.size(); ++i) pts(i) = u(rng);
+  for (int i = 0; i < target.size(); ++i) target(i) = 0.4 + u(rng);
+  traj::VisibleMask vis = traj::VisibleMask::Constant(h, n, true);
+  vis(3, 4) = false;
+  for (auto kind : {traj::ManipulabilityKind::kTranslational, traj::ManipulabilityKind::kFull}) {
+    traj::RigidGraspOptions o;
+    o.manipulability = kind;
+    o.workspace_lower = Eigen::Vector3d(0.3, -0.2, 0.2);
+    traj::RigidGraspObjective obj(m, q0, pts, target, vis, o);
+    Eigen::VectorXd x(obj.variables()), g(obj.variables());
+    for (int t = 0; t < h; ++t) x.segment(t * 7, 7) = q0;
+    traj::CostTerms terms;
+    double sink = 0.0;
+    const long before = g_allocations;
+    for (int k = 0; k < 200; ++k) {
+      x[k % x.size()] += 1e-3;
+      sink += obj.evaluate(x.data(), g.data(), &terms) + g[0];
+    }
+    EXPECT_EQ(g_allocations - before, 0);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+TEST(NoAlloc, JointTrajectorySample) {
+  Eigen::MatrixXd w = Eigen::MatrixXd::Random(10, 7);
+  const auto traj = spline::JointTrajectory::time_parameterize(w, Eigen::VectorXd::Ones(7), Eigen::VectorXd::Ones(7));
+  double q[7], qd[7], qdd[7], sink = 0.0;
+  const long before = g_allocations;
+  for (int k = 0; k < 10000; ++k) {
+    traj.sample(-1.0 + k * (traj.duration() + 2.0) / 10000, q, qd, qdd);
+    sink += q[0] + qd[3] + qdd[6];
+  }
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+}  // namespace
+}  // namespace d2f
