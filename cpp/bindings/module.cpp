@@ -7,4 +7,5 @@ PYBIND11_MODULE(_core, m) {
   d2f::bindings::bind_kin(m);
   d2f::bindings::bind_spline(m);
   d2f::bindings::bind_traj(m);
+  d2f::bindings::bind_sim(m);
 }

@@ -9,3 +9,8 @@ target_sources(d2f_core PRIVATE scene.cpp geometry.cpp render.cpp world.cpp)
 target_include_directories(d2f_core SYSTEM PRIVATE /usr/include/bullet)
 target_link_libraries(d2f_core PRIVATE ${D2F_BULLET_DYNAMICS} ${D2F_BULLET_COLLISION} ${D2F_BULLET_LINEARMATH}
   yaml-cpp d2f_kdl)
+
+# In a wheel, the shipped scenes travel inside the package (resolved by d2f.sim.scene_path).
+if(SKBUILD)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION d2f/_scenes)
+endif()

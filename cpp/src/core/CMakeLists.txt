@@ -1,1 +1,0 @@
-target_sources(d2f_core PRIVATE error.cpp)

@@ -1,0 +1,70 @@
+"""``d2f scene``: list the shipped scenes, render a scene's cameras to files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("scene", help="simulation scenes: list them, render a camera view to files")
+    ssub = p.add_subparsers(dest="scene_command", metavar="ACTION")
+    ssub.required = True
+    ls = ssub.add_parser("list", help="list the scenes shipped with d2f")
+    ls.set_defaults(func=run_list)
+    r = ssub.add_parser("render", help="render RGB, depth and segmentation of a scene's camera")
+    r.add_argument("scene", help="a shipped scene's name (d2f scene list) or a YAML file")
+    r.add_argument("--seed", type=int, default=0, help="seed of the scene's randomisation")
+    r.add_argument("--camera", help="camera name; default: the scene's first camera")
+    r.add_argument("--out", required=True, type=Path, help="output folder (created)")
+    r.set_defaults(func=run_render)
+
+
+def run_list(args: argparse.Namespace) -> int:
+    import d2f.sim
+
+    for name in d2f.sim.available_scenes():
+        print(name)
+    return 0
+
+
+def run_render(args: argparse.Namespace) -> int:
+    import d2f.sim
+    from d2f.sim._png import write_png
+
+    if args.seed < 0:
+        raise ValueError(f"expected --seed >= 0, got {args.seed}")
+    world = d2f.sim.World.from_scene(args.scene, seed=args.seed)
+    if not world.cameras:
+        raise ValueError(f"scene {args.scene!r} has no cameras")
+    cam = world.camera(args.camera) if args.camera else world.cameras[0]
+    view = world.render(cam)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    write_png(out / "rgb.png", view.rgb)
+    depth = np.asarray(view.depth, dtype=np.float32)
+    tmp = out / "depth.npy.tmp"
+    with open(tmp, "wb") as f:
+        np.save(f, depth)
+    tmp.replace(out / "depth.npy")
+    write_png(out / "depth_mm.png", np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16))
+    write_png(out / "seg.png", np.asarray(view.seg).astype(np.uint16))
+    meta = {
+        "width": cam.width,
+        "height": cam.height,
+        "K": np.asarray(cam.K).tolist(),
+        "T_robot_cam": np.asarray(cam.T_robot_cam).tolist(),
+        "camera": cam.name,
+        "scene": world.scene_name,
+        "seed": args.seed,
+        "depth": "depth.npy: float32 metres, 0 = no hit; depth_mm.png: uint16 millimetres (scale 0.001 m per unit)",
+        "segmentation": {str(i): label for i, label in enumerate(world.segmentation_labels)},
+    }
+    tmp = out / "camera.json.tmp"
+    tmp.write_text(json.dumps(meta, indent=2))
+    tmp.replace(out / "camera.json")
+    print(f"wrote {out}/rgb.png, depth.npy, depth_mm.png, seg.png, camera.json ({cam.name}, {cam.width}x{cam.height})")
+    return 0
