@@ -13,6 +13,7 @@ import sys
 # Modules that register subcommands, imported only when the CLI runs.
 _COMMANDS: list[str] = [
     "d2f.robots_cli",
+    "d2f.flow_cli",
     "d2f.sim_cli",
 ]
 

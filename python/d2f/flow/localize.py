@@ -1,0 +1,315 @@
+"""Stage 2, localise: (I0, object name) → a binary mask M of the task object (paper Sec. III-B).
+
+Backends (each a ``Localizer``: ``localize(rgb, object_name) -> H×W bool``):
+
+- :class:`GivenMask` — a mask the caller already has;
+- :class:`BoxGrabCut` — a box (x0, y0, x1, y1) [px], refined to the object with GrabCut;
+- :class:`PointsGrabCut` — positive (and optional negative) point prompts, refined with GrabCut;
+- :class:`GroundedSam` — Grounding DINO (the highest-scoring box) then SAM 2, through ``transformers``
+  from local weights (``d2f.flow.models``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Protocol, Sequence
+
+import cv2
+import numpy as np
+
+
+class Localizer(Protocol):
+    name: str
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray: ...
+
+
+def check_mask(mask: np.ndarray, shape: tuple[int, int], what: str = "mask") -> np.ndarray:
+    """H×W bool, non-empty; a clear ``ValueError`` otherwise."""
+    m = np.asarray(mask)
+    if m.ndim == 3 and m.shape[2] in (1, 3):
+        m = m[..., 0]
+    if m.shape != tuple(shape):
+        raise ValueError(f"expected the {what} of I0's size {shape[0]}x{shape[1]} (H×W), got {m.shape}")
+    m = m > 0 if m.dtype != bool else m
+    if not m.any():
+        raise ValueError(f"the {what} is empty: no pixel of the object is selected")
+    return m
+
+
+def read_mask(path: str | Path) -> np.ndarray:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"mask not found: {path}")
+    if path.suffix == ".npy":
+        return np.load(path, allow_pickle=False) > 0
+    m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if m is None:
+        raise ValueError(f"cannot decode mask image {path}")
+    return m > 127
+
+
+class GivenMask:
+    """The caller's mask (H×W, nonzero = object)."""
+
+    name = "mask"
+
+    def __init__(self, mask: np.ndarray | str | Path):
+        self.mask = read_mask(mask) if isinstance(mask, (str, Path)) else np.asarray(mask)
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
+        return check_mask(self.mask, rgb.shape[:2], "given mask")
+
+
+def _grabcut(rgb: np.ndarray, init: np.ndarray, iterations: int, rect=None) -> np.ndarray:
+    # cv2.grabCut works on BGR: convert at this edge only.
+    bgr = np.ascontiguousarray(rgb[..., ::-1])
+    bg, fg = np.zeros((1, 65), np.float64), np.zeros((1, 65), np.float64)
+    mode = cv2.GC_INIT_WITH_RECT if rect is not None else cv2.GC_INIT_WITH_MASK
+    mask = init.copy()
+    # GrabCut draws random samples inside OpenCV; its RNG is reset so the result is repeatable.
+    cv2.setRNGSeed(0)
+    cv2.grabCut(bgr, mask, rect, bg, fg, iterations, mode)
+    return (mask == cv2.GC_FGD) | (mask == cv2.GC_PR_FGD)
+
+
+def _largest_component(m: np.ndarray, seeds: np.ndarray | None = None) -> np.ndarray:
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m.astype(np.uint8), connectivity=8)
+    if n <= 2:
+        return m
+    if seeds is not None and seeds.any():
+        keep = np.unique(labels[seeds & m])
+        keep = keep[keep > 0]
+        if keep.size:
+            return np.isin(labels, keep)
+    return labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+
+
+class BoxGrabCut:
+    """A box (x0, y0, x1, y1) [px, inclusive–exclusive] refined with GrabCut to the object inside it."""
+
+    name = "box-grabcut"
+
+    def __init__(self, box: Sequence[float], iterations: int = 5):
+        b = np.asarray(box, dtype=np.float64)
+        if b.shape != (4,) or not np.all(np.isfinite(b)):
+            raise ValueError(f"expected a box as 4 numbers x0 y0 x1 y1 [px], got {list(np.ravel(b))}")
+        self.box = b
+        self.iterations = int(iterations)
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
+        h, w = rgb.shape[:2]
+        x0, y0, x1, y1 = np.round(self.box).astype(int)
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            raise ValueError(f"the box {self.box.tolist()} covers no part of the {w}x{h} image (or under 2 px)")
+        if x0 == 0 and y0 == 0 and x1 == w and y1 == h:
+            return np.ones((h, w), bool)  # GrabCut needs background to learn from
+        # GrabCut on a crop: the box plus a margin of background to learn from (cost ∝ crop, not image)
+        mx, my = max(16, (x1 - x0) // 3), max(16, (y1 - y0) // 3)
+        cx0, cy0, cx1, cy1 = max(x0 - mx, 0), max(y0 - my, 0), min(x1 + mx, w), min(y1 + my, h)
+        crop = np.ascontiguousarray(rgb[cy0:cy1, cx0:cx1])
+        init = np.zeros(crop.shape[:2], np.uint8)
+        mc = _grabcut(crop, init, self.iterations, rect=(x0 - cx0, y0 - cy0, x1 - x0, y1 - y0))
+        if not mc.any():
+            raise ValueError(f"GrabCut found no object inside the box {self.box.tolist()}")
+        m = np.zeros((h, w), bool)
+        m[cy0:cy1, cx0:cx1] = mc
+        return _largest_component(m)
+
+
+class PointsGrabCut:
+    """Positive point prompts (u, v) [px] (and optional negatives) grown into a mask with GrabCut.
+
+    Each positive point seeds a definite-foreground disk of ``seed_radius`` px; the region within
+    ``reach`` px of the points is probable foreground, the rest probable background; negatives seed
+    definite-background disks.
+    """
+
+    name = "points-grabcut"
+
+    def __init__(self, positive: Sequence[Sequence[float]], negative: Sequence[Sequence[float]] = (),
+                 reach: float | None = None, seed_radius: int = 4, iterations: int = 5):
+        pos = np.asarray(positive, dtype=np.float64).reshape(-1, 2)
+        neg = np.asarray(negative, dtype=np.float64).reshape(-1, 2)
+        if len(pos) == 0 or not np.all(np.isfinite(pos)) or not np.all(np.isfinite(neg)):
+            raise ValueError(f"expected at least one finite positive point (u, v), got {pos.tolist()}")
+        self.positive, self.negative = pos, neg
+        self.reach, self.seed_radius, self.iterations = reach, int(seed_radius), int(iterations)
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
+        h, w = rgb.shape[:2]
+        inside = (self.positive[:, 0] >= 0) & (self.positive[:, 0] < w) & (self.positive[:, 1] >= 0) & (self.positive[:, 1] < h)
+        if not inside.all():
+            raise ValueError(f"positive points {self.positive[~inside].tolist()} lie outside the {w}x{h} image")
+        reach = self.reach
+        if reach is None:
+            spread = np.ptp(self.positive, axis=0).max() if len(self.positive) > 1 else 0.0
+            reach = max(0.15 * min(h, w), 0.75 * spread)
+        init = np.full((h, w), cv2.GC_BGD, np.uint8)
+        seeds = np.zeros((h, w), np.uint8)
+        for u, v in self.positive:
+            cv2.circle(init, (int(round(u)), int(round(v))), int(round(reach)), int(cv2.GC_PR_FGD), -1)
+        init[init == cv2.GC_BGD] = cv2.GC_PR_BGD
+        for u, v in self.positive:
+            cv2.circle(init, (int(round(u)), int(round(v))), self.seed_radius, int(cv2.GC_FGD), -1)
+            cv2.circle(seeds, (int(round(u)), int(round(v))), self.seed_radius, 1, -1)
+        for u, v in self.negative:
+            cv2.circle(init, (int(round(u)), int(round(v))), self.seed_radius, int(cv2.GC_BGD), -1)
+        m = _grabcut(rgb, init, self.iterations)
+        return _largest_component(m, seeds.astype(bool))
+
+
+# --- learned: Grounding DINO → SAM 2 (paper Sec. III-B) ------------------------------------------------
+_IMAGENET_MEAN = np.array([0.485, 0.456, 0.406])
+_IMAGENET_STD = np.array([0.229, 0.224, 0.225])
+
+
+def _normalise(rgb: np.ndarray, width: int, height: int) -> np.ndarray:
+    """H×W×3 uint8 RGB → 3×height×width float32, ImageNet mean/std (both models' training input)."""
+    x = cv2.resize(rgb, (width, height), interpolation=cv2.INTER_LINEAR).astype(np.float64) / 255.0
+    return ((x - _IMAGENET_MEAN) / _IMAGENET_STD).transpose(2, 0, 1).astype(np.float32)
+
+
+class NoDetectionError(ValueError):
+    """The detector found no box above its threshold."""
+
+
+class GroundingDino:
+    """Grounding DINO (``GroundingDinoForObjectDetection``) from a local folder: text → the best box.
+
+    The prompt is the object name, lower-cased and ending in "." (the model's format). The image is
+    resized so its short side is ``short_side`` (long side ≤ ``max_side``), ImageNet-normalised, RGB.
+    The box with the highest score (max sigmoid over the prompt's tokens) wins — never the first one
+    (DESIGN.md pitfalls); below ``box_threshold`` it is a :class:`NoDetectionError`.
+    """
+
+    name = "grounding-dino"
+
+    def __init__(self, model_dir: str | Path, box_threshold: float = 0.35, short_side: int = 800, max_side: int = 1333,
+                 device: str = "cpu"):
+        from d2f.flow.models import LAYOUT, require_model_dir
+
+        self.model_dir = require_model_dir(model_dir, "Grounding DINO", LAYOUT["grounding-dino"])
+        self.box_threshold, self.short_side, self.max_side, self.device = float(box_threshold), int(short_side), int(max_side), device
+        self._model = self._tokenizer = None
+
+    def _load(self):
+        if self._model is None:
+            from transformers import AutoTokenizer, GroundingDinoForObjectDetection
+
+            self._tokenizer = AutoTokenizer.from_pretrained(str(self.model_dir), local_files_only=True)
+            self._model = GroundingDinoForObjectDetection.from_pretrained(str(self.model_dir), local_files_only=True).to(self.device).eval()
+        return self._model, self._tokenizer
+
+    def input_size(self, h: int, w: int) -> tuple[int, int]:
+        s = min(self.short_side / min(h, w), self.max_side / max(h, w))
+        return max(1, int(round(h * s))), max(1, int(round(w * s)))
+
+    @staticmethod
+    def prompt(object_name: str) -> str:
+        p = object_name.strip().lower()
+        if not p:
+            raise ValueError("Grounding DINO needs the object's name as its text prompt (--object), got an empty string")
+        return p if p.endswith(".") else p + "."
+
+    def detect(self, rgb: np.ndarray, object_name: str) -> tuple[np.ndarray, float]:
+        """The best box (x0, y0, x1, y1) [px, I0] and its score."""
+        import torch
+
+        model, tok = self._load()
+        h, w = rgb.shape[:2]
+        ih, iw = self.input_size(h, w)
+        pixel_values = torch.from_numpy(_normalise(rgb, iw, ih))[None].to(self.device)
+        text = tok([self.prompt(object_name)], return_tensors="pt")
+        with torch.no_grad():
+            out = model(pixel_values=pixel_values, pixel_mask=torch.ones((1, ih, iw), dtype=torch.long, device=self.device),
+                        input_ids=text["input_ids"].to(self.device), attention_mask=text["attention_mask"].to(self.device),
+                        token_type_ids=text.get("token_type_ids", torch.zeros_like(text["input_ids"])).to(self.device))
+        n_tok = int(text["attention_mask"].sum())
+        probs = torch.sigmoid(out.logits[0, :, :n_tok]).cpu().numpy()  # (queries, tokens)
+        scores = probs.max(axis=1)
+        best = int(np.argmax(scores))
+        if scores[best] < self.box_threshold:
+            raise NoDetectionError(f"Grounding DINO found no {object_name!r}: best score {scores[best]:.3f} is under the "
+                                   f"threshold {self.box_threshold}; give a box (--box) or a mask (--mask), or lower the threshold")
+        cx, cy, bw, bh = out.pred_boxes[0, best].cpu().numpy().astype(np.float64)  # normalised to the image
+        box = np.array([(cx - bw / 2) * w, (cy - bh / 2) * h, (cx + bw / 2) * w, (cy + bh / 2) * h])
+        return np.clip(box, 0, [w, h, w, h]), float(scores[best])
+
+
+class Sam2:
+    """SAM 2 (``Sam2Model``) from a local folder: a box (and/or points) → the mask with the best IoU score.
+
+    Input: the image resized to the model's square input (its prompt encoder's ``image_size``), RGB,
+    ImageNet-normalised; box and point coordinates scaled into that frame; the low-resolution mask
+    logits are resized back to the image and thresholded at 0.
+    """
+
+    name = "sam2"
+
+    def __init__(self, model_dir: str | Path, device: str = "cpu"):
+        from d2f.flow.models import LAYOUT, require_model_dir
+
+        self.model_dir = require_model_dir(model_dir, "SAM 2", LAYOUT["sam2"])
+        self.device = device
+        self._model = None
+
+    def _load(self):
+        if self._model is None:
+            from transformers import Sam2Model
+
+            self._model = Sam2Model.from_pretrained(str(self.model_dir), local_files_only=True).to(self.device).eval()
+        return self._model
+
+    def segment(self, rgb: np.ndarray, box: Sequence[float] | None = None, points: np.ndarray | None = None,
+                labels: np.ndarray | None = None) -> np.ndarray:
+        import torch
+
+        model = self._load()
+        h, w = rgb.shape[:2]
+        S = int(model.config.prompt_encoder_config.image_size)
+        scale = np.array([S / w, S / h])
+        kw = {}
+        if box is not None:
+            b = (np.asarray(box, np.float64).reshape(2, 2) * scale).reshape(1, 1, 4)
+            kw["input_boxes"] = torch.from_numpy(b).float().to(self.device)
+        if points is not None:
+            p = np.asarray(points, np.float64).reshape(-1, 2) * scale
+            lab = np.ones(len(p), np.int64) if labels is None else np.asarray(labels, np.int64)
+            kw["input_points"] = torch.from_numpy(p[None, None]).float().to(self.device)
+            kw["input_labels"] = torch.from_numpy(lab[None, None]).to(self.device)
+        if not kw:
+            raise ValueError("SAM 2 needs a box or point prompts")
+        x = torch.from_numpy(_normalise(rgb, S, S))[None].to(self.device)
+        with torch.no_grad():
+            out = model(pixel_values=x, multimask_output=True, **kw)
+        logits = out.pred_masks[0, 0].float().cpu().numpy()  # (masks, h', w')
+        best = int(torch.argmax(out.iou_scores[0, 0]).item())
+        m = cv2.resize(logits[best], (w, h), interpolation=cv2.INTER_LINEAR)
+        return m > 0.0
+
+
+class GroundedSam:
+    """Grounding DINO's best box for the object's name, refined to a mask by SAM 2 (paper Sec. III-B)."""
+
+    name = "grounding-dino+sam2"
+
+    def __init__(self, detector: GroundingDino, segmenter: Sam2):
+        self.detector, self.segmenter = detector, segmenter
+        self.last_box: np.ndarray | None = None
+        self.last_score: float | None = None
+
+    @classmethod
+    def from_models_dir(cls, models_dir: str | Path | None = None, box_threshold: float = 0.35) -> "GroundedSam":
+        from d2f.flow.models import model_path
+
+        return cls(GroundingDino(model_path("grounding-dino", models_dir), box_threshold), Sam2(model_path("sam2", models_dir)))
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
+        box, score = self.detector.detect(rgb, object_name)
+        self.last_box, self.last_score = box, score
+        m = self.segmenter.segment(rgb, box=box)
+        if not m.any():
+            raise ValueError(f"SAM 2 returned an empty mask for the box {np.round(box, 1).tolist()} of {object_name!r}")
+        return m

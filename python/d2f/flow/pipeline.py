@@ -1,0 +1,186 @@
+"""The front end end to end: FlowInputs → ObjectFlow (paper Sec. III-B), one stage after another.
+
+localise → sample → track 2D → depth (provided / model + alignment, or rigid PnP) → lift → filter →
+hand. Each stage is a small object or function in its own module; this file only assembles them and
+records what ran (backends, versions, parameters, seed, per-stage times) as provenance.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from d2f.flow import filter as flt
+from d2f.flow.depth import DepthSource, rigid_poses, surface_normals
+from d2f.flow.inputs import FlowInputs
+from d2f.flow.lift import lift_tracks, sample_depth
+from d2f.flow.localize import Localizer, check_mask
+from d2f.flow.objectflow import ObjectFlow
+from d2f.flow.sample import sample_queries
+from d2f.flow.track import LucasKanade, Tracker
+
+
+@dataclass
+class FlowOptions:
+    """Parameters of the stages that are not backends.
+
+    ``n``: number of query points (None: min(ceil(1 % of the mask), 1024)); ``erode_px``: mask erosion
+    before sampling; ``discontinuity_m``: depth span under a point above which it is not lifted;
+    ``movable_px``: the movable-part threshold [px/frame] (paper appendix: 1); ``movable_only``: keep only
+    movable tracks visible; ``rigid_min_facing``: rigid mode hides a point whose moved surface normal
+    makes cos < this with the ray to the camera (turned away); ``outlier_min_m``: the 3D outlier bound's floor (None: no rejection; the jump bound is 1.5× it);
+    ``smooth_window``: temporal smoothing window in frames (≤ 1: none); ``rigid_reproj_px``: RANSAC
+    threshold of rigid mode.
+    """
+
+    n: int | None = None
+    seed: int = 0
+    erode_px: int = 3
+    discontinuity_m: float = 0.02
+    movable_px: float = flt.MOVABLE_PX_PER_FRAME
+    movable_only: bool = False
+    outlier_min_m: float | None = 0.02
+    smooth_window: int = 1
+    rigid_reproj_px: float = 2.0
+    rigid_min_facing: float = 0.1
+
+
+@dataclass
+class FlowStages:
+    """The backends. ``depth``: a DepthSource, or ``"rigid"`` for rigid mode (no depth video)."""
+
+    localizer: Localizer
+    tracker: Tracker = field(default_factory=LucasKanade)
+    depth: DepthSource | str = "rigid"
+    hand: object | None = None
+    parts: np.ndarray | None = None        # (n,) labels for rigid mode, or None
+    part_masks: np.ndarray | None = None   # (T, H, W) bool, or None
+
+
+def _versions() -> dict:
+    import cv2
+
+    import d2f
+
+    v = {"d2f": getattr(d2f, "__version__", "?"), "numpy": np.__version__, "opencv": cv2.__version__}
+    return v
+
+
+def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | None = None, *,
+                 progress: bool = False) -> ObjectFlow:
+    """Run every stage on ``inputs`` and return the ObjectFlow (with per-stage times in provenance)."""
+    opt = options or FlowOptions()
+    timings: dict[str, float] = {}
+    prov: dict = {"format": "d2f.flow provenance", "seed": opt.seed, "options": dict(vars(opt)), "notes": list(inputs.notes),
+                  "instruction": inputs.instruction, "object": inputs.object_name}
+
+    def stage(name):
+        class _T:
+            def __enter__(self):
+                self.t = time.perf_counter()
+
+            def __exit__(self, *exc):
+                timings[name] = time.perf_counter() - self.t
+        return _T()
+
+    cam = inputs.camera
+    frames = inputs.frames
+    T = frames.shape[0]
+
+    with stage("localize"):
+        mask = check_mask(stages.localizer.localize(inputs.rgb0, inputs.object_name), inputs.size, "object mask")
+    with stage("sample"):
+        queries = sample_queries(mask, inputs.depth0, cam, opt.n, seed=opt.seed, erode_px=opt.erode_px)
+    with stage("track"):
+        tracks, track_vis = stages.tracker.track(frames, queries, progress=progress)
+    n = len(queries)
+    if stages.part_masks is not None:
+        track_vis = flt.apply_part_masks(tracks, track_vis, stages.part_masks)
+
+    depth_info: dict = {}
+    dv = None
+    if isinstance(stages.depth, str):
+        if stages.depth != "rigid":
+            raise ValueError(f"expected a depth source or 'rigid', got {stages.depth!r}")
+        with stage("depth"):
+            qi = np.round(queries).astype(int)
+            p0_cam = cam.backproject(queries, inputs.depth0[qi[:, 1], qi[:, 0]])
+            rp = rigid_poses(tracks, track_vis, p0_cam, cam, parts=stages.parts, reproj_threshold=opt.rigid_reproj_px, seed=opt.seed)
+        with stage("lift"):
+            labels = np.zeros(n, int) if stages.parts is None else np.asarray(stages.parts, int)
+            points = np.full((T, n, 3), np.nan)
+            visible = track_vis & rp.inliers
+            # self-occlusion: a point whose D0 surface normal, moved with its part, faces away is hidden
+            normals0 = surface_normals(inputs.depth0, queries, cam)
+            for k, lab in enumerate(np.unique(labels)):
+                sel = np.nonzero(labels == lab)[0]
+                P = rp.poses[:, k]  # (T, 4, 4): frame-0 camera coordinates → frame t
+                pc = np.einsum("tij,nj->tni", P[:, :3, :3], p0_cam[sel]) + P[:, None, :3, 3]
+                points[:, sel] = cam.cam_to_robot(pc)
+                visible[np.ix_(~rp.ok[:, k], sel)] = False
+                nt = np.einsum("tij,nj->tni", P[:, :3, :3], normals0[sel])  # (T, n_k, 3)
+                facing = np.einsum("tni,tni->tn", nt, -pc) / np.linalg.norm(pc, axis=2)
+                visible[:, sel] &= ~(facing < opt.rigid_min_facing)  # NaN normals: not judged
+            points[~visible] = np.nan
+        depth_info = {"backend": "rigid-pnp", "frames_with_pose": int(rp.ok.all(axis=1).sum()),
+                      "median_reproj_px": float(np.nanmedian(rp.reproj_px[1:])) if T > 1 else 0.0}
+    else:
+        with stage("depth"):
+            dv, info = stages.depth.depth(frames, inputs.depth0, progress=progress)
+        depth_info = {"backend": stages.depth.name, **info}
+        with stage("lift"):
+            points, visible = lift_tracks(tracks, track_vis, dv, cam, discontinuity_m=opt.discontinuity_m)
+
+    with stage("filter"):
+        movable = flt.movable_tracks(tracks, track_vis, opt.movable_px)
+        if opt.movable_only:
+            visible &= movable[None, :]
+        if opt.outlier_min_m is not None:
+            visible = flt.reject_jumps(points, visible, min_jump_m=1.5 * opt.outlier_min_m)
+            visible = flt.reject_outliers_3d(points, visible, min_dev_m=opt.outlier_min_m)
+        if opt.smooth_window > 1:
+            points = flt.smooth_temporal(points, visible, opt.smooth_window)
+        points[~visible] = np.nan
+
+    thumb = thumb_2d = None
+    if stages.hand is not None:
+        with stage("hand"):
+            thumb_2d = stages.hand.thumb_track(frames, progress=progress)
+            thumb = lift_thumb(thumb_2d, dv, tracks, visible, points, cam)
+        prov["hand"] = {"backend": stages.hand.name, "frames_with_hand": int(np.isfinite(thumb_2d[:, 0]).sum())}
+
+    prov["backends"] = {"localize": stages.localizer.name, "track": stages.tracker.name, "depth": depth_info}
+    prov["tracker_params"] = stages.tracker.params() if hasattr(stages.tracker, "params") else {}
+    prov["versions"] = _versions()
+    prov["timings_s"] = timings
+    prov["num_points"] = n
+    prov["visible_fraction"] = float(visible.mean())
+    return ObjectFlow(points, visible, tracks, track_vis, queries, mask, movable, cam, inputs.fps, thumb, thumb_2d, prov)
+
+
+def lift_thumb(thumb_2d: np.ndarray, depth_video: np.ndarray | None, tracks: np.ndarray, visible: np.ndarray,
+               points: np.ndarray, camera, radius_px: float = 40.0) -> np.ndarray:
+    """Thumb pixels (T×2) → (T×3) [m, robot]: from the depth video where there is one; otherwise (rigid
+    mode) at the depth of the nearest visible flow point within ``radius_px`` (the thumb touches the
+    object). NaN where neither is available."""
+    T = thumb_2d.shape[0]
+    out = np.full((T, 3), np.nan)
+    for t in range(T):
+        uv = thumb_2d[t]
+        if not np.all(np.isfinite(uv)):
+            continue
+        if depth_video is not None:
+            z, ok = sample_depth(depth_video[t], uv[None], discontinuity_m=np.inf, discontinuity_rel=0)
+            if ok[0]:
+                out[t] = camera.cam_to_robot(camera.backproject(uv, z[0]))
+                continue
+        vis = visible[t]
+        if vis.any():
+            d = np.linalg.norm(tracks[t, vis] - uv, axis=1)
+            j = int(np.argmin(d))
+            if d[j] <= radius_px:
+                zc = camera.robot_to_cam(points[t, vis][j])[2]
+                out[t] = camera.cam_to_robot(camera.backproject(uv, zc))
+    return out

@@ -1,0 +1,105 @@
+"""``d2f flow``: video + RGB-D + camera + object → ObjectFlow (.npz), an overlay video and a 3D plot."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("flow", help="extract the 3D object flow of a video (paper Sec. III-B)",
+                       description="Localise the object on I0, sample query points, track them through the video, "
+                                   "lift them to 3D in the robot frame and filter them; writes an ObjectFlow .npz, "
+                                   "an overlay video of the 2D tracks and a PNG plot of the 3D flow.")
+    p.add_argument("--video", required=True, help="video file (.mp4, …), folder of frames or .npy (T×H×W×3 uint8 RGB)")
+    p.add_argument("--rgb", help="I0 image (default: the video's first frame)")
+    p.add_argument("--depth", required=True, help="D0: .npy [m] (float) or 16-bit PNG [mm]; 0 = invalid")
+    p.add_argument("--camera", required=True, help='camera JSON {"width","height","K","T_robot_cam"} (OpenCV, camera-to-robot)')
+    p.add_argument("--object", default="", help="the object's name (the detector's prompt)")
+    p.add_argument("--instruction", default="", help="the task instruction ℓ (recorded in provenance)")
+    loc = p.add_mutually_exclusive_group()
+    loc.add_argument("--mask", help="object mask image or .npy (nonzero = object)")
+    loc.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="object box [px], refined with GrabCut")
+    loc.add_argument("--points", type=float, nargs="+", metavar="UV", help="positive point prompts u v [u v …] [px], refined with GrabCut")
+    p.add_argument("--localizer", choices=["auto", "grounded-sam"], default="auto",
+                   help="auto: --mask/--box/--points if given, else Grounding DINO + SAM 2 from --models-dir")
+    p.add_argument("--tracker", choices=["lk", "cotracker3", "cotracker3-online"], default="lk")
+    p.add_argument("--depth-video", help="per-frame depth .npy (T×H×W) [m]; without it: --depth-model, else rigid mode")
+    p.add_argument("--align-depth", action="store_true", help="the depth video is relative: align it to D0 (scale and shift)")
+    p.add_argument("--depth-model", choices=["none", "depth-anything-v2"], default="none")
+    p.add_argument("--models-dir", help="folder of local model weights (default $D2F_MODELS_DIR); see d2f.flow.models")
+    p.add_argument("--hand", action="store_true", help="also track the thumb tip (mediapipe)")
+    p.add_argument("-n", "--num-points", type=int, help="query points (default min(ceil(1%% of the mask), 1024))")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fps", type=float, help="frame rate (default: the video's, else 10)")
+    p.add_argument("--movable-only", action="store_true", help="keep only tracks moving ≥ 1 px/frame (paper appendix)")
+    p.add_argument("--smooth", type=int, default=1, help="temporal smoothing window [frames] (1: none)")
+    p.add_argument("--out", required=True, help="output ObjectFlow .npz")
+    p.add_argument("--no-overlay", action="store_true", help="skip the overlay video and the 3D plot")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)
+
+
+def _stages(args, inputs):
+    from d2f.flow import depth as dep
+    from d2f.flow import localize as loc
+    from d2f.flow import models, track
+    from d2f.flow.pipeline import FlowStages
+
+    if args.mask:
+        localizer = loc.GivenMask(args.mask)
+    elif args.box:
+        localizer = loc.BoxGrabCut(args.box)
+    elif args.points:
+        if len(args.points) % 2:
+            raise ValueError(f"expected --points as pairs u v, got {len(args.points)} numbers")
+        localizer = loc.PointsGrabCut([args.points[i:i + 2] for i in range(0, len(args.points), 2)])
+    else:
+        localizer = loc.GroundedSam.from_models_dir(args.models_dir)
+    if args.tracker == "lk":
+        tracker = track.LucasKanade()
+    else:
+        online = args.tracker.endswith("online")
+        ckpt = models.model_path("cotracker3", args.models_dir) / ("scaled_online.pth" if online else "scaled_offline.pth")
+        tracker = track.CoTracker(models.model_path("co-tracker", args.models_dir), ckpt, online=online)
+    if inputs.depth_video is not None:
+        depth = dep.ProvidedDepth(inputs.depth_video, align=args.align_depth)
+    elif args.depth_model == "depth-anything-v2":
+        depth = dep.DepthAnything(models.model_path("depth-anything-v2", args.models_dir))
+    else:
+        depth = "rigid"
+    hand = None
+    if args.hand:
+        from d2f.flow.hand import MediapipeHand
+
+        hand = MediapipeHand()
+    return FlowStages(localizer, tracker, depth, hand)
+
+
+def run(args: argparse.Namespace) -> int:
+    from d2f.flow.inputs import make_inputs
+    from d2f.flow.pipeline import FlowOptions, extract_flow
+
+    out = Path(args.out)
+    if out.suffix != ".npz":
+        raise ValueError(f"expected --out to end in .npz, got {out}")
+    inputs = make_inputs(args.video, args.rgb, args.depth, args.camera, fps=args.fps, instruction=args.instruction,
+                         object_name=args.object, depth_video=args.depth_video)
+    stages = _stages(args, inputs)
+    opts = FlowOptions(n=args.num_points, seed=args.seed, movable_only=args.movable_only, smooth_window=args.smooth)
+    flow = extract_flow(inputs, stages, opts, progress=not args.quiet)
+    flow.save(out)
+    T, n = flow.points.shape[:2]
+    print(f"flow: {T} frames × {n} points, {100 * flow.visible.mean():.1f}% visible, "
+          f"{int(flow.movable.sum())} movable → {out}")
+    times = flow.provenance.get("timings_s", {})
+    print("  stages [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in times.items()))
+    if not args.no_overlay:
+        from d2f.flow.viz import plot_flow_3d, write_overlay
+
+        video = out.with_name(out.stem + "_tracks.mp4")
+        png = out.with_name(out.stem + "_3d.png")
+        write_overlay(video, inputs.frames, flow)
+        plot_flow_3d(png, flow)
+        print(f"  overlay → {video}, 3D plot → {png}")
+    return 0
