@@ -174,6 +174,18 @@ void bind_sim(py::module_& parent) {
            py::arg("times"), py::arg("q"), py::kw_only(), py::arg("settle_time") = TrajectoryOptions{}.settle_time,
            py::arg("kp") = TrajectoryOptions{}.kp, py::arg("kd") = TrajectoryOptions{}.kd,
            "Follow a timed joint trajectory (times (K,) [s] from now, q (K,7)) with effort-limited joint motors.")
+      .def("follow_joint_trajectory",
+           [](World& w, const d2f::spline::JointTrajectory& trajectory, double settle_time, double kp, double kd) {
+             TrajectoryOptions o;
+             o.settle_time = settle_time;
+             o.kp = kp;
+             o.kd = kd;
+             py::gil_scoped_release release;
+             return w.follow_trajectory(trajectory, o);
+           },
+           py::arg("trajectory"), py::kw_only(), py::arg("settle_time") = TrajectoryOptions{}.settle_time,
+           py::arg("kp") = TrajectoryOptions{}.kp, py::arg("kd") = TrajectoryOptions{}.kd,
+           "Follow a d2f JointTrajectory (e.g. a Plan's .trajectory) from now with effort-limited joint motors.")
       .def("gripper_open", &World::gripper_open, py::arg("width") = 0.08, py::arg("duration") = 0.5,
            py::call_guard<py::gil_scoped_release>())
       .def("gripper_close", &World::gripper_close, py::arg("force") = 40.0, py::arg("duration") = 0.6,

@@ -21,3 +21,7 @@ d2f_add_test(test_spline spline/test_spline.cpp)
 d2f_add_test(test_traj_alloc traj/test_no_alloc.cpp)
 d2f_add_test(test_sim sim/test_scene.cpp sim/test_physics.cpp sim/test_render.cpp)
 target_compile_definitions(test_sim PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
+# The sim allocation test also hooks Bullet's aligned allocator, so it sees Bullet's headers.
+d2f_add_test(test_sim_alloc sim/test_no_alloc.cpp)
+target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes" BT_USE_DOUBLE_PRECISION)
+target_include_directories(test_sim_alloc SYSTEM PRIVATE /usr/include/bullet)

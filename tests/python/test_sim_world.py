@@ -156,3 +156,27 @@ def test_long_calls_release_the_gil():
     stop.set()
     t.join()
     assert len(ticks) > 10
+
+
+def test_execute_a_plan_with_the_planners_sampler():
+    from d2f.plan import Plan
+
+    w = sim.World.from_scene("bread_in_bowl", seed=0)
+    q0 = w.robot_q
+    q1 = q0 + np.array([-0.3, 0.2, 0.1, 0.2, 0.0, -0.2, 0.3])
+    times = np.array([0.0, 0.8, 1.6])
+    waypoints = np.stack([q0, (q0 + q1) / 2, q1])
+    plan = Plan(times=times, waypoints=waypoints, tcp_poses=np.tile(np.eye(4), (3, 1, 1)),
+                joint_names=[f"panda_joint{i}" for i in range(1, 8)])
+    r = w.execute(plan)
+    assert r.status == sim.ActionStatus.completed
+    assert r.max_tracking_error < 0.05
+    np.testing.assert_allclose(w.robot_q, q1, atol=5e-3)
+    # The arrays overload follows the same spline: same result from the same start.
+    w2 = sim.World.from_scene("bread_in_bowl", seed=0)
+    w2.follow_trajectory(times, waypoints)
+    np.testing.assert_array_equal(w2.robot_q, w.robot_q)
+    failed = Plan(times=times, waypoints=waypoints, tcp_poses=np.tile(np.eye(4), (3, 1, 1)),
+                  joint_names=[f"panda_joint{i}" for i in range(1, 8)], status="ik_failed", message="no IK")
+    with pytest.raises(ValueError, match="ik_failed"):
+        w.execute(failed)

@@ -963,47 +963,37 @@ void World::set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
 
 TrajectoryResult World::follow_trajectory(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const Eigen::MatrixXd>& q,
                                           const TrajectoryOptions& options) {
-  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
+  impl_->need_robot();
   const Eigen::Index K = times.size();
   if (K < 1) invalid("expected at least one waypoint, got times with 0 values");
   if (q.rows() != K || q.cols() != 7)
     invalid("expected q of shape (" + std::to_string(K) + ", 7), got (" + std::to_string(q.rows()) + ", " + std::to_string(q.cols()) + ")");
   d2f::check_finite(times, "times");
   d2f::check_finite(q, "q");
-  if (times[0] < 0) invalid("expected times[0] >= 0, got " + std::to_string(times[0]));
   for (Eigen::Index k = 1; k < K; ++k)
-    if (!(times[k] > times[k - 1])) invalid("expected strictly increasing times, but times[" + std::to_string(k) + "] = " + std::to_string(times[k]) + " <= times[" + std::to_string(k - 1) + "]");
-  if (!(options.kp > 0 && options.kp <= 1 && options.kd >= 0 && options.settle_time >= 0))
-    invalid("expected 0 < kp <= 1, kd >= 0, settle_time >= 0");
+    if (!(times[k] > times[k - 1]))
+      invalid("expected strictly increasing times, but times[" + std::to_string(k) + "] = " + std::to_string(times[k]) + " <= times[" +
+              std::to_string(k - 1) + "]");
+  return follow_trajectory(spline::JointTrajectory(times, q), options);
+}
 
-  // Tangents: finite differences (Catmull–Rom), zero at both ends.
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(K, 7);
-  for (Eigen::Index k = 1; k + 1 < K; ++k) m.row(k) = (q.row(k + 1) - q.row(k - 1)) / (times[k + 1] - times[k - 1]);
+TrajectoryResult World::follow_trajectory(const spline::JointTrajectory& trajectory, const TrajectoryOptions& options) {
+  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
+  if (trajectory.waypoints() < 1) invalid("expected a non-empty trajectory");
+  if (trajectory.dof() != 7) invalid("expected a trajectory of the 7 arm joints, got " + std::to_string(trajectory.dof()));
+  if (trajectory.times()[0] < 0) invalid("expected the trajectory to start at t >= 0, got " + std::to_string(trajectory.times()[0]));
+  if (!(options.kp > 0 && options.kp <= 1 && options.kd >= 0 && options.settle_time >= 0 && options.settle_time < 60))
+    invalid("expected 0 < kp <= 1, kd >= 0, 0 <= settle_time < 60 s");
   const WorldState start = save_state();
   const double dt = timestep();
-  const double t_end = times[K - 1] + options.settle_time;
+  const double t_end = trajectory.times()[trajectory.waypoints() - 1] + options.settle_time;
   const int n = static_cast<int>(std::ceil(t_end / dt - 1e-9));
   r.kp = options.kp;
   r.kd = options.kd;
   TrajectoryResult result;
-  Eigen::Index seg = 0;
-  Eigen::VectorXd qref(7), vref(7);
+  Eigen::Matrix<double, 7, 1> qref, vref;
   for (int s = 0; s < n; ++s) {
-    const double t = (s + 1) * dt;
-    if (t <= times[0] || K == 1) {
-      qref = q.row(0).transpose();
-      vref.setZero();
-    } else if (t >= times[K - 1]) {
-      qref = q.row(K - 1).transpose();
-      vref.setZero();
-    } else {
-      while (times[seg + 1] < t) ++seg;
-      const double h = times[seg + 1] - times[seg], u = (t - times[seg]) / h;
-      const double h00 = 2 * u * u * u - 3 * u * u + 1, h10 = u * u * u - 2 * u * u + u, h01 = -2 * u * u * u + 3 * u * u, h11 = u * u * u - u * u;
-      const double d00 = (6 * u * u - 6 * u) / h, d10 = 3 * u * u - 4 * u + 1, d01 = (-6 * u * u + 6 * u) / h, d11 = 3 * u * u - 2 * u;
-      qref = (h00 * q.row(seg) + h10 * h * m.row(seg) + h01 * q.row(seg + 1) + h11 * h * m.row(seg + 1)).transpose();
-      vref = (d00 * q.row(seg) + d10 * m.row(seg) + d01 * q.row(seg + 1) + d11 * m.row(seg + 1)).transpose();
-    }
+    trajectory.sample((s + 1) * dt, qref.data(), vref.data(), nullptr);
     r.q_target = qref;
     r.qd_target = vref;
     impl_->step_once();
@@ -1017,7 +1007,8 @@ TrajectoryResult World::follow_trajectory(const Eigen::Ref<const Eigen::VectorXd
       result.max_tracking_error = std::max(result.max_tracking_error, std::abs(qref[i] - r.body.mb->getJointPos(r.arm[i])));
   }
   r.qd_target.setZero();
-  result.final_tracking_error = (q.row(K - 1).transpose() - robot_q()).cwiseAbs().maxCoeff();
+  trajectory.sample(t_end, qref.data(), nullptr, nullptr);
+  result.final_tracking_error = (qref - robot_q()).cwiseAbs().maxCoeff();
   return result;
 }
 

@@ -95,6 +95,15 @@ class World(_sim.World):
             raise ValueError(f"expected seed to be a non-negative integer, got {seed!r}")
         return cls(str(scene_path(scene)), int(seed), str(_robots.directory("franka_panda").parent))
 
+    def execute(self, plan, *, settle_time: float = 0.25) -> TrajectoryResult:
+        """Executes a ``d2f.plan.Plan`` (its ``trajectory`` sampler, from now) on the simulated Franka.
+
+        Raises ValueError for a plan whose status is not ``"ok"`` or that is not for 7 arm joints.
+        """
+        if not getattr(plan, "success", False):
+            raise ValueError(f"refusing to execute a plan with status {getattr(plan, 'status', '?')!r}: {getattr(plan, 'message', '')}")
+        return self.follow_joint_trajectory(plan.trajectory, settle_time=settle_time)
+
 
 def backproject(depth: np.ndarray, camera: Camera, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Points (N,3) [m] in the robot frame from a depth image, and their (N,2) pixel coordinates (u, v).

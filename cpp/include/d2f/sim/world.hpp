@@ -11,6 +11,7 @@
 /// and images. One World must not be used from two threads at once.
 
 #include <d2f/sim/scene.hpp>
+#include <d2f/spline/joint_trajectory.hpp>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -143,11 +144,18 @@ class World {
   Pose robot_link_pose(const std::string& link) const;
   /// Resets the arm to `q` (7) at rest and makes it the position target (setup, not an action).
   void set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q);
-  /// Follows a timed joint trajectory with Bullet joint motors limited by the URDF efforts:
-  /// the reference is the piecewise-cubic (Hermite, finite-difference tangents) interpolation of
-  /// the waypoints, fed forward as position and velocity targets each step.
+  /// Follows a timed joint trajectory with Bullet joint motors limited by the URDF efforts: the
+  /// trajectory's q(τ) and q̇(τ) are the motors' position and velocity targets each step, τ = 0 now,
+  /// until its last time plus `options.settle_time`. The sampler is the planner's
+  /// (`d2f::spline::JointTrajectory`, a d2f.plan.Plan's `trajectory`), so both follow one motion.
+  /// Failure is a status: an unstable simulation restores the state from before the call.
+  /// @throws std::invalid_argument if the trajectory is empty, not 7-dof, starts before τ = 0, or
+  ///   the scene has no robot, or the options are out of range.
+  TrajectoryResult follow_trajectory(const spline::JointTrajectory& trajectory,
+                                     const TrajectoryOptions& options = TrajectoryOptions{});
+  /// As above through the waypoints: the C² spline at rest at both ends through (times, q).
   /// @param times (K) strictly increasing [s], times[0] ≥ 0 (relative to now)
-  /// @param q (K×7) [rad] within the joint limits
+  /// @param q (K×7) [rad]
   /// @throws std::invalid_argument on bad shapes, NaN, non-increasing times, or no robot.
   TrajectoryResult follow_trajectory(const Eigen::Ref<const Eigen::VectorXd>& times,
                                      const Eigen::Ref<const Eigen::MatrixXd>& q,
