@@ -39,5 +39,5 @@ articulations:
           - {type: box, size: [0.03, 0.015, 0.015], pose: {xyz: [-0.025, -0.10, 0.19]}}
         material: {friction: 0.6, pattern: checker, color: [0.55, 0.55, 0.58], color2: [0.2, 0.2, 0.22], texture_scale: 0.02}
 cameras:
-  - {name: front, width: 640, height: 480, fov_y: 0.9, look_at: {eye: [0.15, -0.75, 0.65], target: [0.62, 0, 0.1]}}
+  - {name: front, width: 640, height: 480, fov_y: 0.9, look_at: {eye: [0.05, -0.5, 0.6], target: [0.6, 0, 0.12]}}
 task: {type: open_oven, object: oven, joint: door}

@@ -202,6 +202,8 @@ void bind_sim(py::module_& parent) {
              return w.render(c);
            },
            py::arg("camera"), "Render RGB, depth [m] and segmentation from a Camera or a scene camera's name.")
+      .def("set_visible", &World::set_visible, py::arg("object"), py::arg("visible"),
+           "Show or hide an object in rendered images only: a label or a prefix ('robot' hides the robot).")
       .def_property_readonly("segmentation_labels", &World::segmentation_labels, "segmentation id -> label ('' for 0)")
       .def("segmentation_id", &World::segmentation_id, py::arg("object"), py::arg("link") = "")
       .def("save_state", &World::save_state)

@@ -180,3 +180,19 @@ def test_execute_a_plan_with_the_planners_sampler():
                   joint_names=[f"panda_joint{i}" for i in range(1, 8)], status="ik_failed", message="no IK")
     with pytest.raises(ValueError, match="ik_failed"):
         w.execute(failed)
+
+
+def test_hiding_the_robot_changes_images_not_physics():
+    w = sim.World.from_scene("bread_in_bowl", seed=0)
+    seen = w.render("front")
+    robot_ids = [i for i, label in enumerate(w.segmentation_labels) if label.startswith("robot/")]
+    assert np.isin(seen.seg, robot_ids).sum() > 500
+    state = w.save_state()
+    w.set_visible("robot", False)
+    hidden = w.render("front")
+    assert not np.isin(hidden.seg, robot_ids).any()
+    np.testing.assert_array_equal(w.save_state().values, state.values)
+    w.set_visible("robot", True)
+    np.testing.assert_array_equal(w.render("front").rgb, seen.rgb)
+    with pytest.raises(ValueError, match="no object"):
+        w.set_visible("unicorn", False)

@@ -226,7 +226,9 @@ struct World::Impl {
   std::vector<RenderItem> items;
   std::vector<std::string> labels{""};
   std::map<std::string, int> seg_ids;
-  std::vector<bool> hidden;
+  std::vector<bool> hidden;       // the parked pusher
+  std::vector<bool> user_hidden;  // set_visible
+  mutable std::vector<bool> hidden_now;
   mutable std::vector<Pose> part_poses;
   mutable detail::Rasterizer raster;
 
@@ -803,6 +805,8 @@ World World::from_scene(const Scene& scene_template, std::uint64_t seed) {
   if (w.scene.robot.present) w.build_robot(w.scene.robot);
   if (w.scene.pusher.present) w.build_pusher(w.scene.pusher);
   w.hidden.assign(w.parts.size(), false);
+  w.user_hidden.assign(w.parts.size(), false);
+  w.hidden_now.assign(w.parts.size(), false);
   if (w.pusher_part >= 0) w.hidden[w.pusher_part] = true;
   w.part_poses.resize(w.parts.size());
   w.rebuild_world();
@@ -1139,7 +1143,25 @@ void World::render(const Camera& camera, RgbdImage& out) const {
   // Cameras are placed in the robot frame; the renderer works in the world frame.
   Camera cw = camera;
   if (w.robot) cw.T_robot_cam = w.robot->body.T_world_base * camera.T_robot_cam;
-  w.raster.render(w.items, w.part_poses, w.hidden, cw, out);
+  for (std::size_t i = 0; i < w.parts.size(); ++i) w.hidden_now[i] = w.hidden[i] || w.user_hidden[i];
+  w.raster.render(w.items, w.part_poses, w.hidden_now, cw, out);
+}
+
+void World::set_visible(const std::string& object, bool visible) {
+  Impl& w = *impl_;
+  int matched = 0;
+  for (const auto& item : w.items) {
+    const std::string& label = w.labels[item.seg_id];
+    if (label == object || (label.size() > object.size() && label.compare(0, object.size(), object) == 0 && label[object.size()] == '/')) {
+      w.user_hidden[item.part] = !visible;
+      ++matched;
+    }
+  }
+  if (matched == 0) {
+    std::string list;
+    for (std::size_t i = 1; i < w.labels.size(); ++i) list += (list.empty() ? "" : ", ") + w.labels[i];
+    invalid("set_visible: no object \"" + object + "\"; labels are: " + list);
+  }
 }
 
 const std::vector<std::string>& World::segmentation_labels() const { return impl_->labels; }

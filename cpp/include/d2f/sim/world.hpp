@@ -180,6 +180,11 @@ class World {
   RgbdImage render(const Camera& camera) const;
   /// As above into `out`; allocation-free when `out` already has the camera's size.
   void render(const Camera& camera, RgbdImage& out) const;
+  /// Shows or hides an object in rendered images only (physics is unchanged): a label ("bread",
+  /// "oven/door") or a prefix of labels ("robot" for every robot link, "oven" for all its links).
+  /// For views without the robot, as the paper's generated videos have (DESIGN.md, the "dreamer").
+  /// @throws std::invalid_argument if no label matches.
+  void set_visible(const std::string& object, bool visible);
   /// Segmentation id → label ("" for 0, "table", "oven/door", "robot/panda_link3", "pusher").
   const std::vector<std::string>& segmentation_labels() const;
   /// Segmentation id of a rigid body, or of an articulation link ("base" for its base).
