@@ -34,6 +34,10 @@ endif()
 if(D2F_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+option(D2F_BUILD_EXAMPLES "Build the C++ examples" ON)
+if(D2F_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 
 # In a wheel, the robot assets travel inside the package (resolved by d2f.robots).
 if(SKBUILD)

@@ -45,6 +45,8 @@ demo: build
 bench: build
 	@$(PY) -c "import pinocchio" 2>/dev/null || $(PY) -m pip install --quiet "pin==4.1.0"
 	$(PY) bench/kinematics.py --build-dir $(BUILD)
+	$(PY) bench/trajopt.py
+	$(BUILD)/bench/bench_control
 
 clean:
 	rm -rf $(BUILD)

@@ -25,3 +25,7 @@ target_compile_definitions(test_sim PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/
 d2f_add_test(test_sim_alloc sim/test_no_alloc.cpp)
 target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes" BT_USE_DOUBLE_PRECISION)
 target_include_directories(test_sim_alloc SYSTEM PRIVATE /usr/include/bullet)
+# Control: the C face (its binary counts allocations), and an out-of-tree consumer of the installed package.
+d2f_add_test(test_control control/test_control.cpp)
+add_test(NAME control.find_package_consumer
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR})

@@ -184,3 +184,22 @@ def test_plan_file_errors(tmp_path):
         plan.Plan.load(bad)
     with pytest.raises(ValueError, match="inconsistent plan"):
         plan.Plan(times=np.zeros(3), waypoints=np.zeros((2, 7)), tcp_poses=np.zeros((3, 4, 4)), joint_names=["a"] * 7)
+
+
+def test_controller_file_samples_exactly_like_the_plan(panda, flow, tmp_path):
+    """Issue 8: a controller reading the plan file agrees with the Python plan sampler (to 1e-9)."""
+    p = plan.plan_rigid_grasp(panda, flow.q[0], flow.points, flow.visible, steps=24)
+    path = p.save_controller(tmp_path / "plan.d2ftraj", lower=panda.lower, upper=panda.upper)
+    ctrl = d2f._core.ControllerTrajectory.load(path)
+    assert ctrl.dof == 7 and ctrl.duration == pytest.approx(p.duration, abs=0)
+    t = np.random.default_rng(0).uniform(-0.5, p.duration + 0.5, 1000)
+    for a, b in zip(ctrl.sample(t), p.sample(t)):
+        assert np.max(np.abs(a - b)) <= 1e-9
+    data = bytearray(path.read_bytes())
+    data[40] ^= 1
+    (tmp_path / "bad.d2ftraj").write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="CRC-32 mismatch"):
+        d2f._core.ControllerTrajectory.load(tmp_path / "bad.d2ftraj")
+    (tmp_path / "short.d2ftraj").write_bytes(bytes(data[:-20]))
+    with pytest.raises(ValueError, match="truncated"):
+        d2f._core.ControllerTrajectory.load(tmp_path / "short.d2ftraj")

@@ -1,1 +1,1 @@
-target_sources(d2f_core PRIVATE pose_spline.cpp joint_trajectory.cpp)
+target_sources(d2f_core PRIVATE pose_spline.cpp)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import os
+import struct
+import io
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -94,6 +97,21 @@ class Plan:
 
     # --- files ---------------------------------------------------------------------------------
 
+    def save_controller(self, path: str | os.PathLike, lower=None, upper=None) -> Path:
+        """Writes the trajectory file a controller loads with ``d2f_trajectory_load`` (d2f/control.h):
+        little-endian "D2FTRAJ\\0", u32 version 1, u32 dof, u64 count, f64 times, f64 positions
+        (waypoint-major), f64 lower, f64 upper, u32 CRC-32 (zlib) of the bytes before it. ``lower`` /
+        ``upper`` are the position limits the controller clamps to (default: none). Atomic."""
+        k, n = self.waypoints.shape
+        lo = np.full(n, -np.inf) if lower is None else np.asarray(lower, dtype="<f8")
+        hi = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype="<f8")
+        if lo.shape != (n,) or hi.shape != (n,):
+            raise ValueError(f"expected lower and upper with {n} values, got {lo.shape} and {hi.shape}")
+        body = b"".join([b"D2FTRAJ\0", struct.pack("<IIQ", 1, n, k), self.times.astype("<f8").tobytes(),
+                         np.ascontiguousarray(self.waypoints, dtype="<f8").tobytes(), lo.astype("<f8").tobytes(),
+                         hi.astype("<f8").tobytes()])
+        return _write_atomic(Path(path), body + struct.pack("<I", zlib.crc32(body)))
+
     def save(self, path: str | os.PathLike) -> Path:
         """Writes ``path`` (.npz) atomically: a temporary file in the same folder, then a rename."""
         path = Path(path)
@@ -107,16 +125,9 @@ class Plan:
         meta = {"format": "d2f.plan", "format_version": FORMAT_VERSION, "joint_names": self.joint_names,
                 "status": self.status, "message": self.message, "optimisation": opt_meta, "metadata": self.metadata}
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        buffer = io.BytesIO()
+        np.savez(buffer, **arrays)
+        return _write_atomic(path, buffer.getvalue())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Plan":
@@ -144,3 +155,17 @@ class Plan:
         return cls(times=arrays["times"], waypoints=arrays["waypoints"], tcp_poses=arrays["tcp_poses"],
                    joint_names=list(meta["joint_names"]), status=meta["status"], message=meta.get("message", ""),
                    optimisation=optimisation, metadata=meta.get("metadata", {}))
+
+
+def _write_atomic(path: Path, data: bytes) -> Path:
+    """Writes ``data`` to a temporary file beside ``path``, then renames it over ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

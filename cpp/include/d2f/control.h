@@ -1,0 +1,147 @@
+/* d2f/control.h — the embedded-controller face of d2f, usable from C and C++.
+ *
+ * Load a joint plan made by d2f (or build one from arrays), sample it every controller tick, turn the
+ * sample into joint torques with a joint impedance law, and hand a new plan to a running loop — all
+ * without allocating, locking or throwing in the tick. The sampler is the one d2f's planner, Python
+ * face and simulator use (a C² cubic spline through the waypoints, at rest at both ends), so every
+ * consumer follows the same motion.
+ *
+ * Conventions: SI units (s, rad, rad/s, N·m); arrays of `dof` doubles; positions row-major
+ * (waypoint-major). Functions that can fail return a d2f_status (< 0 is an error, outputs are then
+ * untouched) or NULL with a message in `err` (when `err` is not NULL).
+ *
+ * Real-time safety: d2f_trajectory_sample, d2f_trajectory_duration, d2f_trajectory_dof,
+ * d2f_impedance_torque, d2f_watchdog_*, d2f_slot_update and d2f_slot_active never allocate, lock
+ * or throw. Loading, building, saving, freeing and d2f_slot_publish/collect do — call them outside the
+ * tick.
+ */
+#ifndef D2F_CONTROL_H
+#define D2F_CONTROL_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Most joints a trajectory or an impedance law may have. */
+#define D2F_MAX_DOF 16
+
+/** Outcome of a call. 0 is success, > 0 success with a remark, < 0 an error (outputs untouched). */
+typedef enum d2f_status {
+  D2F_OK = 0,
+  D2F_CLAMPED = 1,         /**< success, but an output was clamped to a limit */
+  D2F_ERR_NULL = -1,       /**< a required pointer was NULL */
+  D2F_ERR_NOT_FINITE = -2, /**< an input was NaN or infinite */
+  D2F_ERR_SIZE = -3,       /**< a size was zero, too large or inconsistent */
+  D2F_ERR_FILE = -4,       /**< a file could not be opened, read or written */
+  D2F_ERR_FORMAT = -5,     /**< a file is not a d2f trajectory, is truncated or corrupt */
+  D2F_ERR_STALE = -6,      /**< the watchdog expired: no fresh command in time */
+  D2F_ERR_INVALID = -7,    /**< any other invalid argument (times not increasing, bad limits, ...) */
+  D2F_ERR_BUSY = -8        /**< the slot's previous plan has not been collected yet */
+} d2f_status;
+
+/** A human-readable reason for a failed load/build/save. */
+typedef struct d2f_error {
+  d2f_status status;
+  char message[256];
+} d2f_error;
+
+/** Short name of a status ("D2F_ERR_NOT_FINITE", ...). Never NULL. */
+const char* d2f_status_name(d2f_status status);
+
+/* ---- trajectories ------------------------------------------------------------------------------ */
+
+/** An immutable timed joint trajectory with position limits. */
+typedef struct d2f_trajectory d2f_trajectory;
+
+/** Loads a trajectory file (format: see d2f_trajectory_save). Rejects a missing, truncated or corrupt
+ *  file with a message. Returns NULL on failure. */
+d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err);
+
+/** Builds a trajectory through `count` waypoints at the given `times` (strictly increasing) with
+ *  position limits `lower`/`upper` (dof each; NULL for none). Returns NULL on failure. */
+d2f_trajectory* d2f_trajectory_from_arrays(size_t count, size_t dof, const double* times, const double* positions,
+                                           const double* lower, const double* upper, d2f_error* err);
+
+/** Builds a trajectory through `count` waypoints, timed rest to rest within the per-joint velocity
+ *  and acceleration limits (the timing of d2f's planner). Returns NULL on failure. */
+d2f_trajectory* d2f_trajectory_from_waypoints(size_t count, size_t dof, const double* positions,
+                                              const double* velocity_limits, const double* acceleration_limits,
+                                              const double* lower, const double* upper, d2f_error* err);
+
+/** Writes `traj` to `path` atomically (temporary file, then rename). The file, little-endian:
+ *  "D2FTRAJ\0", u32 version = 1, u32 dof, u64 count, f64 times[count], f64 positions[count*dof],
+ *  f64 lower[dof], f64 upper[dof], u32 CRC-32 (IEEE, zlib's) of all bytes before it. */
+d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f_error* err);
+
+/** Samples position, velocity and acceleration at time t [s] into arrays of dof doubles (any output
+ *  may be NULL). Before the start / after the end it holds the end point at rest. Positions are
+ *  clamped to the limits (then D2F_CLAMPED). Errors: NULL trajectory, t not finite. */
+d2f_status d2f_trajectory_sample(const d2f_trajectory* traj, double t, double* q_out, double* qd_out,
+                                 double* qdd_out);
+
+/** Duration [s] (NaN for a NULL trajectory). */
+double d2f_trajectory_duration(const d2f_trajectory* traj);
+/** Number of joints (0 for a NULL trajectory). */
+size_t d2f_trajectory_dof(const d2f_trajectory* traj);
+/** Frees a trajectory; NULL is ignored. */
+void d2f_trajectory_free(d2f_trajectory* traj);
+
+/* ---- joint impedance ---------------------------------------------------------------------------- */
+
+/** Gains and clamps of tau = K (q_d − q) + D (qd_d − qd), per joint. */
+typedef struct d2f_impedance {
+  size_t dof;
+  double stiffness[D2F_MAX_DOF];      /**< K [N·m/rad], ≥ 0 */
+  double damping[D2F_MAX_DOF];        /**< D [N·m·s/rad], ≥ 0 */
+  double torque_limit[D2F_MAX_DOF];   /**< |tau| ≤ this [N·m], > 0 */
+  double velocity_limit[D2F_MAX_DOF]; /**< |qd_d| is clamped to this [rad/s], > 0 */
+} d2f_impedance;
+
+/** Computes tau (dof doubles) from the state (q, qd) and the command (q_d, qd_d). Returns D2F_CLAMPED
+ *  when a velocity or torque clamp acted; errors for NULL pointers, NaN/inf inputs, bad gains. */
+d2f_status d2f_impedance_torque(const d2f_impedance* gains, const double* q, const double* qd, const double* q_d,
+                                const double* qd_d, double* tau_out);
+
+/* ---- stale-command watchdog ----------------------------------------------------------------------- */
+
+typedef struct d2f_watchdog {
+  double timeout;     /**< [s] */
+  double last_feed;   /**< time of the last fresh command [s] */
+  int fed;            /**< 0 until the first feed */
+} d2f_watchdog;
+
+/** Starts a watchdog with the given timeout (> 0). */
+d2f_status d2f_watchdog_init(d2f_watchdog* w, double timeout);
+/** Records a fresh command at time `now` [s]. */
+d2f_status d2f_watchdog_feed(d2f_watchdog* w, double now);
+/** D2F_OK while the last feed is at most `timeout` old; D2F_ERR_STALE otherwise (or never fed). */
+d2f_status d2f_watchdog_check(const d2f_watchdog* w, double now);
+
+/* ---- handing a new plan to a running loop ----------------------------------------------------------- */
+
+/** A single-producer single-consumer hand-over of trajectories: a planning thread publishes, the
+ *  real-time thread picks the newest up at a tick boundary without blocking; replaced trajectories go
+ *  back to the producer to be freed outside the tick. */
+typedef struct d2f_slot d2f_slot;
+
+d2f_slot* d2f_slot_create(void);
+/** Producer: hands `traj` over (the slot owns it). A plan published but not yet picked up is freed and
+ *  replaced. Also frees plans the consumer has retired. */
+d2f_status d2f_slot_publish(d2f_slot* slot, d2f_trajectory* traj);
+/** Producer: frees plans the consumer has retired. */
+void d2f_slot_collect(d2f_slot* slot);
+/** Consumer (real time): switches to the newest published plan, if any; returns 1 if it switched,
+ *  0 if not (also when the previous plan still waits to be collected: it retries next tick). */
+int d2f_slot_update(d2f_slot* slot);
+/** Consumer: the active plan (NULL before the first switch). */
+const d2f_trajectory* d2f_slot_active(const d2f_slot* slot);
+/** Frees the slot and every plan it holds. Call when neither side uses it any more. */
+void d2f_slot_destroy(d2f_slot* slot);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* D2F_CONTROL_H */

@@ -1,0 +1,406 @@
+// The C face of d2f's controller support: trajectory files, sampling, joint impedance, watchdog and
+// the single-producer single-consumer plan hand-over. Nothing here throws across the C boundary.
+#include <d2f/control.h>
+#include <d2f/spline/joint_trajectory.hpp>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <new>
+#include <string>
+#include <vector>
+
+struct d2f_trajectory {
+  d2f::spline::JointTrajectory spline;
+  std::vector<double> lower, upper;  // dof each; ±inf for none
+};
+
+namespace {
+
+constexpr char kMagic[8] = {'D', '2', 'F', 'T', 'R', 'A', 'J', '\0'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::size_t kHeader = 8 + 4 + 4 + 8;
+
+// CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib.crc32.
+constexpr std::array<std::uint32_t, 256> make_crc_table() {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[i] = c;
+  }
+  return t;
+}
+constexpr auto kCrcTable = make_crc_table();
+
+std::uint32_t crc32(const unsigned char* data, std::size_t n) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) c = kCrcTable[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+void set_error(d2f_error* err, d2f_status status, const std::string& message) {
+  if (err == nullptr) return;
+  err->status = status;
+  std::snprintf(err->message, sizeof(err->message), "%s", message.c_str());
+}
+
+bool all_finite(const double* v, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+// Builds the C object from a spline and optional limits; validates the limits.
+d2f_trajectory* make(d2f::spline::JointTrajectory spline, std::size_t dof, const double* lower, const double* upper,
+                     d2f_error* err) {
+  auto* t = new (std::nothrow) d2f_trajectory;
+  if (t == nullptr) {
+    set_error(err, D2F_ERR_INVALID, "out of memory");
+    return nullptr;
+  }
+  t->spline = std::move(spline);
+  t->lower.assign(dof, -std::numeric_limits<double>::infinity());
+  t->upper.assign(dof, std::numeric_limits<double>::infinity());
+  for (std::size_t j = 0; j < dof; ++j) {
+    if (lower != nullptr) t->lower[j] = lower[j];
+    if (upper != nullptr) t->upper[j] = upper[j];
+    if (std::isnan(t->lower[j]) || std::isnan(t->upper[j]) || t->lower[j] > t->upper[j]) {
+      set_error(err, D2F_ERR_INVALID, "joint " + std::to_string(j) + ": lower limit must not exceed upper limit (nor be NaN)");
+      delete t;
+      return nullptr;
+    }
+  }
+  if (err != nullptr) set_error(err, D2F_OK, "");
+  return t;
+}
+
+bool check_sizes(std::size_t count, std::size_t dof, d2f_error* err) {
+  if (count == 0 || dof == 0 || dof > D2F_MAX_DOF) {
+    set_error(err, D2F_ERR_SIZE, "need count >= 1 and 1 <= dof <= " + std::to_string(D2F_MAX_DOF) + ", got count " +
+                                     std::to_string(count) + ", dof " + std::to_string(dof));
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* d2f_status_name(d2f_status status) {
+  switch (status) {
+    case D2F_OK: return "D2F_OK";
+    case D2F_CLAMPED: return "D2F_CLAMPED";
+    case D2F_ERR_NULL: return "D2F_ERR_NULL";
+    case D2F_ERR_NOT_FINITE: return "D2F_ERR_NOT_FINITE";
+    case D2F_ERR_SIZE: return "D2F_ERR_SIZE";
+    case D2F_ERR_FILE: return "D2F_ERR_FILE";
+    case D2F_ERR_FORMAT: return "D2F_ERR_FORMAT";
+    case D2F_ERR_STALE: return "D2F_ERR_STALE";
+    case D2F_ERR_INVALID: return "D2F_ERR_INVALID";
+    case D2F_ERR_BUSY: return "D2F_ERR_BUSY";
+  }
+  return "D2F_UNKNOWN_STATUS";
+}
+
+d2f_trajectory* d2f_trajectory_from_arrays(size_t count, size_t dof, const double* times, const double* positions,
+                                           const double* lower, const double* upper, d2f_error* err) {
+  if (times == nullptr || positions == nullptr) {
+    set_error(err, D2F_ERR_NULL, "times and positions must not be NULL");
+    return nullptr;
+  }
+  if (!check_sizes(count, dof, err)) return nullptr;
+  if (!all_finite(times, count) || !all_finite(positions, count * dof)) {
+    set_error(err, D2F_ERR_NOT_FINITE, "times and positions must be finite");
+    return nullptr;
+  }
+  try {
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const Eigen::VectorXd> t(times, static_cast<Eigen::Index>(count));
+    const Eigen::Map<const RowMajor> q(positions, static_cast<Eigen::Index>(count), static_cast<Eigen::Index>(dof));
+    return make(d2f::spline::JointTrajectory(t, q), dof, lower, upper, err);
+  } catch (const std::exception& e) {
+    set_error(err, D2F_ERR_INVALID, e.what());
+  } catch (...) {
+    set_error(err, D2F_ERR_INVALID, "unknown error");
+  }
+  return nullptr;
+}
+
+d2f_trajectory* d2f_trajectory_from_waypoints(size_t count, size_t dof, const double* positions,
+                                              const double* velocity_limits, const double* acceleration_limits,
+                                              const double* lower, const double* upper, d2f_error* err) {
+  if (positions == nullptr || velocity_limits == nullptr || acceleration_limits == nullptr) {
+    set_error(err, D2F_ERR_NULL, "positions and the velocity/acceleration limits must not be NULL");
+    return nullptr;
+  }
+  if (!check_sizes(count, dof, err)) return nullptr;
+  try {
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const RowMajor> q(positions, static_cast<Eigen::Index>(count), static_cast<Eigen::Index>(dof));
+    const Eigen::Map<const Eigen::VectorXd> v(velocity_limits, static_cast<Eigen::Index>(dof));
+    const Eigen::Map<const Eigen::VectorXd> a(acceleration_limits, static_cast<Eigen::Index>(dof));
+    return make(d2f::spline::JointTrajectory::time_parameterize(q, v, a), dof, lower, upper, err);
+  } catch (const std::exception& e) {
+    set_error(err, D2F_ERR_INVALID, e.what());
+  } catch (...) {
+    set_error(err, D2F_ERR_INVALID, "unknown error");
+  }
+  return nullptr;
+}
+
+d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err) {
+  if (path == nullptr) {
+    set_error(err, D2F_ERR_NULL, "path must not be NULL");
+    return nullptr;
+  }
+  std::vector<unsigned char> bytes;
+  try {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+      set_error(err, D2F_ERR_FILE, std::string("cannot open trajectory file '") + path + "'");
+      return nullptr;
+    }
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } catch (...) {
+    set_error(err, D2F_ERR_FILE, std::string("cannot read trajectory file '") + path + "'");
+    return nullptr;
+  }
+  const std::string where = std::string("trajectory file '") + path + "'";
+  if (bytes.size() < kHeader + 4 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
+    set_error(err, D2F_ERR_FORMAT, where + " is not a d2f trajectory (bad magic or too short)");
+    return nullptr;
+  }
+  std::uint32_t version, dof32;
+  std::uint64_t count;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  std::memcpy(&dof32, bytes.data() + 12, 4);
+  std::memcpy(&count, bytes.data() + 16, 8);
+  if (version != kVersion) {
+    set_error(err, D2F_ERR_FORMAT, where + " has version " + std::to_string(version) + ", expected 1");
+    return nullptr;
+  }
+  if (dof32 == 0 || dof32 > D2F_MAX_DOF || count == 0 || count > (1u << 24)) {
+    set_error(err, D2F_ERR_FORMAT, where + " has implausible sizes (dof " + std::to_string(dof32) + ", count " +
+                                       std::to_string(count) + ")");
+    return nullptr;
+  }
+  const std::size_t dof = dof32;
+  const std::size_t doubles = count + count * dof + 2 * dof;
+  const std::size_t expected = kHeader + 8 * doubles + 4;
+  if (bytes.size() != expected) {
+    set_error(err, D2F_ERR_FORMAT, where + " is truncated or has trailing bytes: " + std::to_string(bytes.size()) +
+                                       " bytes, expected " + std::to_string(expected));
+    return nullptr;
+  }
+  std::uint32_t stored;
+  std::memcpy(&stored, bytes.data() + expected - 4, 4);
+  if (crc32(bytes.data(), expected - 4) != stored) {
+    set_error(err, D2F_ERR_FORMAT, where + " is corrupt (CRC-32 mismatch)");
+    return nullptr;
+  }
+  std::vector<double> values(doubles);
+  std::memcpy(values.data(), bytes.data() + kHeader, 8 * doubles);
+  const double* times = values.data();
+  const double* positions = times + count;
+  const double* lower = positions + count * dof;
+  const double* upper = lower + dof;
+  return d2f_trajectory_from_arrays(count, dof, times, positions, lower, upper, err);
+}
+
+d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f_error* err) {
+  if (traj == nullptr || path == nullptr) {
+    set_error(err, D2F_ERR_NULL, "trajectory and path must not be NULL");
+    return D2F_ERR_NULL;
+  }
+  const std::size_t dof = static_cast<std::size_t>(traj->spline.dof());
+  const std::uint64_t count = static_cast<std::uint64_t>(traj->spline.waypoints());
+  std::vector<unsigned char> bytes(kHeader);
+  std::memcpy(bytes.data(), kMagic, 8);
+  const std::uint32_t version = kVersion, dof32 = static_cast<std::uint32_t>(dof);
+  std::memcpy(bytes.data() + 8, &version, 4);
+  std::memcpy(bytes.data() + 12, &dof32, 4);
+  std::memcpy(bytes.data() + 16, &count, 8);
+  auto put = [&bytes](const double* v, std::size_t n) {
+    const auto* p = reinterpret_cast<const unsigned char*>(v);
+    bytes.insert(bytes.end(), p, p + 8 * n);
+  };
+  put(traj->spline.times().data(), count);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> q = traj->spline.positions();
+  put(q.data(), count * dof);
+  put(traj->lower.data(), dof);
+  put(traj->upper.data(), dof);
+  const std::uint32_t crc = crc32(bytes.data(), bytes.size());
+  bytes.resize(bytes.size() + 4);
+  std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
+
+  const std::string tmp = std::string(path) + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out) {
+      std::remove(tmp.c_str());
+      set_error(err, D2F_ERR_FILE, "cannot write '" + tmp + "'");
+      return D2F_ERR_FILE;
+    }
+  }
+  if (std::rename(tmp.c_str(), path) != 0) {
+    std::remove(tmp.c_str());
+    set_error(err, D2F_ERR_FILE, std::string("cannot rename '") + tmp + "' to '" + path + "'");
+    return D2F_ERR_FILE;
+  }
+  set_error(err, D2F_OK, "");
+  return D2F_OK;
+}
+
+d2f_status d2f_trajectory_sample(const d2f_trajectory* traj, double t, double* q_out, double* qd_out,
+                                 double* qdd_out) {
+  if (traj == nullptr) return D2F_ERR_NULL;
+  if (!std::isfinite(t)) return D2F_ERR_NOT_FINITE;
+  double q[D2F_MAX_DOF];
+  if (!traj->spline.sample(t, q, qd_out, qdd_out)) return D2F_ERR_INVALID;
+  d2f_status status = D2F_OK;
+  const int dof = traj->spline.dof();
+  for (int j = 0; j < dof; ++j) {
+    double v = q[j];
+    if (v < traj->lower[j]) {
+      v = traj->lower[j];
+      status = D2F_CLAMPED;
+    } else if (v > traj->upper[j]) {
+      v = traj->upper[j];
+      status = D2F_CLAMPED;
+    }
+    if (q_out != nullptr) q_out[j] = v;
+  }
+  return status;
+}
+
+double d2f_trajectory_duration(const d2f_trajectory* traj) {
+  return traj == nullptr ? std::numeric_limits<double>::quiet_NaN() : traj->spline.duration();
+}
+
+size_t d2f_trajectory_dof(const d2f_trajectory* traj) {
+  return traj == nullptr ? 0 : static_cast<size_t>(traj->spline.dof());
+}
+
+void d2f_trajectory_free(d2f_trajectory* traj) { delete traj; }
+
+d2f_status d2f_impedance_torque(const d2f_impedance* g, const double* q, const double* qd, const double* q_d,
+                                const double* qd_d, double* tau_out) {
+  if (g == nullptr || q == nullptr || qd == nullptr || q_d == nullptr || qd_d == nullptr || tau_out == nullptr) {
+    return D2F_ERR_NULL;
+  }
+  const std::size_t n = g->dof;
+  if (n == 0 || n > D2F_MAX_DOF) return D2F_ERR_SIZE;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!std::isfinite(q[j]) || !std::isfinite(qd[j]) || !std::isfinite(q_d[j]) || !std::isfinite(qd_d[j])) {
+      return D2F_ERR_NOT_FINITE;
+    }
+    if (!(g->stiffness[j] >= 0) || !(g->damping[j] >= 0) || !(g->torque_limit[j] > 0) || !(g->velocity_limit[j] > 0) ||
+        !std::isfinite(g->stiffness[j]) || !std::isfinite(g->damping[j])) {
+      return D2F_ERR_INVALID;
+    }
+  }
+  d2f_status status = D2F_OK;
+  double tau[D2F_MAX_DOF];
+  for (std::size_t j = 0; j < n; ++j) {
+    double v_d = qd_d[j];
+    if (std::abs(v_d) > g->velocity_limit[j]) {
+      v_d = std::copysign(g->velocity_limit[j], v_d);
+      status = D2F_CLAMPED;
+    }
+    double t = g->stiffness[j] * (q_d[j] - q[j]) + g->damping[j] * (v_d - qd[j]);
+    if (std::abs(t) > g->torque_limit[j]) {
+      t = std::copysign(g->torque_limit[j], t);
+      status = D2F_CLAMPED;
+    }
+    tau[j] = t;
+  }
+  std::memcpy(tau_out, tau, n * sizeof(double));
+  return status;
+}
+
+d2f_status d2f_watchdog_init(d2f_watchdog* w, double timeout) {
+  if (w == nullptr) return D2F_ERR_NULL;
+  if (!std::isfinite(timeout) || !(timeout > 0)) return D2F_ERR_INVALID;
+  w->timeout = timeout;
+  w->last_feed = 0.0;
+  w->fed = 0;
+  return D2F_OK;
+}
+
+d2f_status d2f_watchdog_feed(d2f_watchdog* w, double now) {
+  if (w == nullptr) return D2F_ERR_NULL;
+  if (!std::isfinite(now)) return D2F_ERR_NOT_FINITE;
+  w->last_feed = now;
+  w->fed = 1;
+  return D2F_OK;
+}
+
+d2f_status d2f_watchdog_check(const d2f_watchdog* w, double now) {
+  if (w == nullptr) return D2F_ERR_NULL;
+  if (!std::isfinite(now)) return D2F_ERR_NOT_FINITE;
+  if (!w->fed || now - w->last_feed > w->timeout || now < w->last_feed) return D2F_ERR_STALE;
+  return D2F_OK;
+}
+
+}  // extern "C"
+
+// Lock-free single-producer single-consumer hand-over. `pending` carries a new plan to the consumer,
+// `retired` carries the replaced one back. The consumer switches only when `retired` is empty, so it
+// never frees (free may lock) and never loses a plan.
+struct d2f_slot {
+  std::atomic<d2f_trajectory*> pending{nullptr};
+  std::atomic<d2f_trajectory*> retired{nullptr};
+  d2f_trajectory* active = nullptr;  // consumer-owned
+};
+static_assert(std::atomic<d2f_trajectory*>::is_always_lock_free, "the plan hand-over needs lock-free pointers");
+
+extern "C" {
+
+d2f_slot* d2f_slot_create(void) { return new (std::nothrow) d2f_slot; }
+
+void d2f_slot_collect(d2f_slot* slot) {
+  if (slot == nullptr) return;
+  d2f_trajectory_free(slot->retired.exchange(nullptr, std::memory_order_acq_rel));
+}
+
+d2f_status d2f_slot_publish(d2f_slot* slot, d2f_trajectory* traj) {
+  if (slot == nullptr || traj == nullptr) return D2F_ERR_NULL;
+  d2f_trajectory_free(slot->pending.exchange(traj, std::memory_order_acq_rel));
+  d2f_slot_collect(slot);
+  return D2F_OK;
+}
+
+int d2f_slot_update(d2f_slot* slot) {
+  if (slot == nullptr) return 0;
+  if (slot->pending.load(std::memory_order_acquire) == nullptr) return 0;
+  if (slot->retired.load(std::memory_order_acquire) != nullptr) return 0;  // wait for the producer to collect
+  d2f_trajectory* next = slot->pending.exchange(nullptr, std::memory_order_acq_rel);
+  if (next == nullptr) return 0;
+  if (slot->active != nullptr) slot->retired.store(slot->active, std::memory_order_release);
+  slot->active = next;
+  return 1;
+}
+
+const d2f_trajectory* d2f_slot_active(const d2f_slot* slot) { return slot == nullptr ? nullptr : slot->active; }
+
+void d2f_slot_destroy(d2f_slot* slot) {
+  if (slot == nullptr) return;
+  d2f_trajectory_free(slot->pending.exchange(nullptr));
+  d2f_trajectory_free(slot->retired.exchange(nullptr));
+  d2f_trajectory_free(slot->active);
+  delete slot;
+}
+
+}  // extern "C"

@@ -1,0 +1,306 @@
+// The C face for controllers: sampling = the planner's spline, files (round trip, corrupt, truncated),
+// safety statuses, impedance, watchdog, plan hand-over, and an allocation-free tick.
+#include <d2f/control.h>
+#include <d2f/spline/joint_trajectory.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "alloc_counter.hpp"
+
+namespace {
+
+struct Fixture {
+  static constexpr int kK = 6, kN = 7;
+  std::vector<double> times, positions, lower, upper;
+  Fixture() {
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    double t = 0.0;
+    for (int k = 0; k < kK; ++k) {
+      times.push_back(t);
+      t += 0.3 + 0.2 * (u(rng) + 1.0);
+      for (int j = 0; j < kN; ++j) positions.push_back(u(rng));
+    }
+    lower.assign(kN, -2.0);
+    upper.assign(kN, 2.0);
+  }
+  d2f_trajectory* make(d2f_error* err = nullptr) const {
+    return d2f_trajectory_from_arrays(kK, kN, times.data(), positions.data(), lower.data(), upper.data(), err);
+  }
+};
+
+std::string temp_path(const char* name) { return std::string(::testing::TempDir()) + name; }
+
+std::vector<char> read_file(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+void write_file(const std::string& p, const std::vector<char>& b) {
+  std::ofstream(p, std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
+TEST(Control, SamplesThePlannersSpline) {
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  ASSERT_NE(traj, nullptr);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const d2f::spline::JointTrajectory ref(Eigen::Map<const Eigen::VectorXd>(f.times.data(), Fixture::kK),
+                                         Eigen::Map<const RowMajor>(f.positions.data(), Fixture::kK, Fixture::kN));
+  EXPECT_EQ(d2f_trajectory_duration(traj), ref.duration());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.5, ref.duration() + 0.5);
+  for (int i = 0; i < 1000; ++i) {
+    const double t = u(rng);
+    double q[7], qd[7], qdd[7], rq[7], rqd[7], rqdd[7];
+    ASSERT_GE(d2f_trajectory_sample(traj, t, q, qd, qdd), 0);
+    ref.sample(t, rq, rqd, rqdd);
+    for (int j = 0; j < 7; ++j) {
+      EXPECT_EQ(q[j], rq[j]);
+      EXPECT_EQ(qd[j], rqd[j]);
+      EXPECT_EQ(qdd[j], rqdd[j]);
+    }
+  }
+  d2f_trajectory_free(traj);
+}
+
+TEST(Control, ClampsToLimitsAndHoldsTheEnds) {
+  Fixture f;
+  f.upper.assign(Fixture::kN, 0.1);
+  f.lower.assign(Fixture::kN, -0.1);
+  d2f_trajectory* traj = f.make();
+  ASSERT_NE(traj, nullptr);
+  double q[7], qd[7];
+  int clamped = 0;
+  for (double t = 0.0; t < d2f_trajectory_duration(traj); t += 0.01) {
+    const d2f_status s = d2f_trajectory_sample(traj, t, q, qd, nullptr);
+    ASSERT_GE(s, 0);
+    clamped += s == D2F_CLAMPED;
+    for (double v : q) EXPECT_LE(std::abs(v), 0.1);
+  }
+  EXPECT_GT(clamped, 0);
+  d2f_trajectory_free(traj);
+  const Fixture g;
+  traj = g.make();
+  d2f_trajectory_sample(traj, -3.0, q, qd, nullptr);
+  for (int j = 0; j < 7; ++j) EXPECT_EQ(q[j], g.positions[j]);
+  d2f_trajectory_sample(traj, 1e6, q, qd, nullptr);
+  for (int j = 0; j < 7; ++j) {
+    EXPECT_EQ(q[j], g.positions[(Fixture::kK - 1) * 7 + j]);
+    EXPECT_EQ(qd[j], 0.0);
+  }
+  d2f_trajectory_free(traj);
+}
+
+TEST(Control, FileRoundTripIsExact) {
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  const std::string p = temp_path("roundtrip.d2ftraj");
+  d2f_error err;
+  ASSERT_EQ(d2f_trajectory_save(traj, p.c_str(), &err), D2F_OK) << err.message;
+  d2f_trajectory* back = d2f_trajectory_load(p.c_str(), &err);
+  ASSERT_NE(back, nullptr) << err.message;
+  for (double t = -0.1; t < 4.0; t += 0.0137) {
+    double a[7], b[7];
+    d2f_trajectory_sample(traj, t, a, nullptr, nullptr);
+    d2f_trajectory_sample(back, t, b, nullptr, nullptr);
+    for (int j = 0; j < 7; ++j) EXPECT_EQ(a[j], b[j]);
+  }
+  d2f_trajectory_free(traj);
+  d2f_trajectory_free(back);
+}
+
+TEST(Control, CorruptOrTruncatedFilesAreRejectedWithAMessage) {
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  const std::string p = temp_path("good.d2ftraj"), q = temp_path("bad.d2ftraj");
+  ASSERT_EQ(d2f_trajectory_save(traj, p.c_str(), nullptr), D2F_OK);
+  d2f_trajectory_free(traj);
+  const std::vector<char> good = read_file(p);
+  d2f_error err;
+  auto expect_rejected = [&](const std::vector<char>& bytes, const char* needle) {
+    write_file(q, bytes);
+    EXPECT_EQ(d2f_trajectory_load(q.c_str(), &err), nullptr);
+    EXPECT_EQ(err.status, D2F_ERR_FORMAT);
+    EXPECT_NE(std::string(err.message).find(needle), std::string::npos) << err.message;
+  };
+  std::vector<char> b = good;
+  b[100] ^= 0x10;
+  expect_rejected(b, "CRC-32 mismatch");
+  expect_rejected(std::vector<char>(good.begin(), good.end() - 9), "truncated");
+  expect_rejected(std::vector<char>(good.begin(), good.begin() + 10), "too short");
+  b = good;
+  b[0] = 'X';
+  expect_rejected(b, "bad magic");
+  b = good;
+  b[8] = 7;
+  expect_rejected(b, "version 7");
+  EXPECT_EQ(d2f_trajectory_load("/nonexistent/x.d2ftraj", &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_FILE);
+  EXPECT_EQ(d2f_trajectory_load(nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_NULL);
+}
+
+TEST(Control, BadInputsAreStatuses) {
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  double q[7];
+  EXPECT_EQ(d2f_trajectory_sample(nullptr, 0.0, q, nullptr, nullptr), D2F_ERR_NULL);
+  EXPECT_EQ(d2f_trajectory_sample(traj, std::nan(""), q, nullptr, nullptr), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_trajectory_sample(traj, INFINITY, q, nullptr, nullptr), D2F_ERR_NOT_FINITE);
+  EXPECT_TRUE(std::isnan(d2f_trajectory_duration(nullptr)));
+  EXPECT_EQ(d2f_trajectory_dof(nullptr), 0u);
+  d2f_trajectory_free(nullptr);
+  d2f_trajectory_free(traj);
+
+  d2f_error err;
+  std::vector<double> t = f.times;
+  t[3] = t[2];
+  EXPECT_EQ(d2f_trajectory_from_arrays(6, 7, t.data(), f.positions.data(), nullptr, nullptr, &err), nullptr);
+  EXPECT_NE(std::string(err.message).find("increase strictly"), std::string::npos) << err.message;
+  std::vector<double> p = f.positions;
+  p[5] = std::nan("");
+  EXPECT_EQ(d2f_trajectory_from_arrays(6, 7, f.times.data(), p.data(), nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_trajectory_from_arrays(0, 7, f.times.data(), f.positions.data(), nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_SIZE);
+  EXPECT_EQ(d2f_trajectory_from_arrays(1, 17, f.times.data(), f.positions.data(), nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_SIZE);
+  std::vector<double> lo = f.upper, hi = f.lower;  // swapped
+  EXPECT_EQ(d2f_trajectory_from_arrays(6, 7, f.times.data(), f.positions.data(), lo.data(), hi.data(), &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  EXPECT_STREQ(d2f_status_name(D2F_ERR_STALE), "D2F_ERR_STALE");
+}
+
+TEST(Control, ImpedanceLawAndClamps) {
+  d2f_impedance g{2, {100.0, 50.0}, {10.0, 5.0}, {10.0, 100.0}, {1.0, 1.0}};
+  const double q[2] = {0.0, 0.1}, qd[2] = {0.0, 0.2}, qdes[2] = {0.01, 0.0}, qddes[2] = {0.5, 3.0};
+  double tau[2];
+  EXPECT_EQ(d2f_impedance_torque(&g, q, qd, qdes, qddes, tau), D2F_CLAMPED);  // qd_d[1] = 3 > 1
+  EXPECT_DOUBLE_EQ(tau[0], 100.0 * 0.01 + 10.0 * 0.5);
+  EXPECT_DOUBLE_EQ(tau[1], 50.0 * -0.1 + 5.0 * (1.0 - 0.2));
+  const double far[2] = {1.0, 0.0}, zero[2] = {0.0, 0.0};
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, far, zero, tau), D2F_CLAMPED);
+  EXPECT_DOUBLE_EQ(tau[0], 10.0);  // 100 N·m clamped to 10
+  const double nan_state[2] = {std::nan(""), 0.0};
+  tau[0] = 42.0;
+  EXPECT_EQ(d2f_impedance_torque(&g, nan_state, zero, zero, zero, tau), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(tau[0], 42.0);  // untouched on error
+  EXPECT_EQ(d2f_impedance_torque(nullptr, zero, zero, zero, zero, tau), D2F_ERR_NULL);
+  g.torque_limit[1] = 0.0;
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, zero, zero, tau), D2F_ERR_INVALID);
+  g.dof = 0;
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, zero, zero, tau), D2F_ERR_SIZE);
+}
+
+TEST(Control, Watchdog) {
+  d2f_watchdog w;
+  EXPECT_EQ(d2f_watchdog_init(&w, 0.0), D2F_ERR_INVALID);
+  ASSERT_EQ(d2f_watchdog_init(&w, 0.005), D2F_OK);
+  EXPECT_EQ(d2f_watchdog_check(&w, 0.0), D2F_ERR_STALE);  // never fed
+  d2f_watchdog_feed(&w, 1.0);
+  EXPECT_EQ(d2f_watchdog_check(&w, 1.004), D2F_OK);
+  EXPECT_EQ(d2f_watchdog_check(&w, 1.006), D2F_ERR_STALE);
+  EXPECT_EQ(d2f_watchdog_check(&w, std::nan("")), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_watchdog_feed(nullptr, 0.0), D2F_ERR_NULL);
+}
+
+TEST(Control, SlotHandsOverAndRetires) {
+  const Fixture f;
+  d2f_slot* s = d2f_slot_create();
+  EXPECT_EQ(d2f_slot_update(s), 0);
+  EXPECT_EQ(d2f_slot_active(s), nullptr);
+  d2f_trajectory* a = f.make();
+  d2f_trajectory* b = f.make();
+  d2f_trajectory* c = f.make();
+  ASSERT_EQ(d2f_slot_publish(s, a), D2F_OK);
+  EXPECT_EQ(d2f_slot_update(s), 1);
+  EXPECT_EQ(d2f_slot_active(s), a);
+  d2f_slot_publish(s, b);
+  EXPECT_EQ(d2f_slot_update(s), 1);  // a retired
+  EXPECT_EQ(d2f_slot_active(s), b);
+  d2f_slot_publish(s, c);  // also collects a
+  EXPECT_EQ(d2f_slot_update(s), 1);
+  EXPECT_EQ(d2f_slot_active(s), c);
+  EXPECT_EQ(d2f_slot_update(s), 0);  // nothing new: stays on c
+  EXPECT_EQ(d2f_slot_active(s), c);
+  d2f_slot_publish(s, f.make());
+  d2f_slot_publish(s, f.make());  // replaces the one not picked up yet (freed by the producer)
+  EXPECT_EQ(d2f_slot_update(s), 1);
+  d2f_slot_collect(s);
+  d2f_slot_destroy(s);
+  EXPECT_EQ(d2f_slot_publish(nullptr, nullptr), D2F_ERR_NULL);
+}
+
+TEST(Control, SlotUnderConcurrency) {
+  // A planner thread publishes plans of increasing duration while the loop ticks: the loop only ever
+  // sees newer plans, never a torn or freed one.
+  d2f_slot* s = d2f_slot_create();
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    for (int i = 1; i <= 2000; ++i) {
+      const double times[2] = {0.0, double(i)};
+      const double pos[2] = {0.0, 1.0};
+      d2f_slot_publish(s, d2f_trajectory_from_arrays(2, 1, times, pos, nullptr, nullptr, nullptr));
+    }
+    done = true;
+  });
+  double last = 0.0;
+  long ticks = 0;
+  while (!done || ticks < 100000) {
+    d2f_slot_update(s);
+    if (const d2f_trajectory* t = d2f_slot_active(s)) {
+      const double d = d2f_trajectory_duration(t);
+      ASSERT_GE(d, last);
+      last = d;
+      double q;
+      ASSERT_GE(d2f_trajectory_sample(t, 0.5 * d, &q, nullptr, nullptr), 0);
+    }
+    ++ticks;
+  }
+  producer.join();
+  d2f_slot_collect(s);
+  d2f_slot_update(s);
+  EXPECT_EQ(d2f_trajectory_duration(d2f_slot_active(s)), 2000.0);
+  d2f_slot_destroy(s);
+}
+
+TEST(Control, TheTickAllocatesNothing) {
+  const Fixture f;
+  d2f_slot* s = d2f_slot_create();
+  d2f_slot_publish(s, f.make());
+  d2f_impedance g{7, {}, {}, {}, {}};
+  for (int j = 0; j < 7; ++j) {
+    g.stiffness[j] = 300;
+    g.damping[j] = 30;
+    g.torque_limit[j] = 80;
+    g.velocity_limit[j] = 2;
+  }
+  d2f_watchdog w;
+  d2f_watchdog_init(&w, 0.01);
+  double q[7] = {0}, qd[7] = {0}, q_d[7], qd_d[7], qdd_d[7], tau[7], sink = 0.0;
+  const long before = g_allocations;
+  for (int k = 0; k < 100000; ++k) {
+    const double t = k * 1e-3;
+    d2f_slot_update(s);
+    d2f_watchdog_feed(&w, t);
+    if (d2f_watchdog_check(&w, t) != D2F_OK) break;
+    d2f_trajectory_sample(d2f_slot_active(s), t, q_d, qd_d, qdd_d);
+    d2f_impedance_torque(&g, q, qd, q_d, qd_d, tau);
+    sink += tau[0];
+    d2f_trajectory_sample(d2f_slot_active(s), std::nan(""), q_d, qd_d, qdd_d);  // error path too
+  }
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+  d2f_slot_destroy(s);
+}
+
+}  // namespace
