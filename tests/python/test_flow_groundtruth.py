@@ -72,3 +72,37 @@ def test_same_seed_same_flow_other_seed_other_queries(box):
     np.testing.assert_array_equal(a.query_px, b.query_px)
     np.testing.assert_array_equal(np.nan_to_num(a.points), np.nan_to_num(b.points))
     assert not np.array_equal(a.query_px, c.query_px)
+
+
+def test_relative_depth_video_aligned_to_d0(box):
+    """A depth video known only up to scale and shift (as a video-depth model gives): aligned on frame 0
+    to D0 (paper Sec. III-B), the flow is as accurate as with metric depth."""
+    rel = np.where(box.depth_video > 0, (box.depth_video - 0.2) / 2.5, 0).astype(np.float32)
+    inputs = make_inputs(box.frames, box.rgb0, box.depth0, box.camera, depth_video=rel)
+    flow = extract_flow(inputs, FlowStages(GivenMask(box.mask0()), depth=ProvidedDepth(rel, align=True)), FlowOptions(n=200))
+    al = flow.provenance["backends"]["depth"]["alignment"]
+    assert al["scale"] == pytest.approx(2.5, rel=1e-3) and al["shift"] == pytest.approx(0.2, abs=1e-3)
+    median_err, recall, _ = _score(box, flow)
+    assert median_err <= 0.01 and recall >= 0.80
+    # without the alignment the same video is 2.5 times too near: far off
+    bad = extract_flow(inputs, FlowStages(GivenMask(box.mask0()), depth=ProvidedDepth(rel)), FlowOptions(n=200))
+    assert _score(box, bad)[0] > 0.1
+
+
+def test_rigid_mode_per_part_moves_the_door_and_keeps_the_frame():
+    scene = synthetic.door_scene(seed=1)
+    inputs = make_inputs(scene.frames, scene.rgb0, scene.depth0, scene.camera)
+    from d2f.flow.sample import sample_queries
+
+    q = sample_queries(scene.mask0(), scene.depth0, scene.camera, 120, seed=0)
+    _, _, qid = scene.ground_truth(q)
+    flow = extract_flow(inputs, FlowStages(GivenMask(scene.mask0()), parts=qid), FlowOptions(n=120, seed=0))
+    np.testing.assert_array_equal(flow.query_px, q)
+    gt, gt_vis, _ = scene.ground_truth(flow.query_px)
+    err = np.linalg.norm(flow.points - gt, axis=2)
+    for part in (1, 2):
+        sel = flow.visible & (qid == part)[None, :]
+        assert np.median(err[sel]) <= 0.01, f"part {part}: {1000 * np.median(err[sel]):.1f} mm"
+    moved = np.linalg.norm(flow.points[-1] - flow.points[0], axis=1)
+    vis_end = flow.visible[-1]
+    assert np.all(moved[vis_end & (qid == 1)] < 0.005) and np.median(moved[vis_end & (qid == 2)]) > 0.05

@@ -280,3 +280,18 @@ def test_camera_json_round_trip(tmp_path, cam):
     back = Camera.load(tmp_path / "cam.json")
     assert back.width == 80 and np.array_equal(back.T_robot_cam, cam.T_robot_cam)
     assert set(json.loads((tmp_path / "cam.json").read_text())) == {"width", "height", "K", "T_robot_cam"}
+
+
+def test_thumb_lifted_from_depth_video_or_from_the_nearest_flow_point(cam):
+    from d2f.flow.pipeline import lift_thumb
+
+    T = 3
+    thumb_2d = np.array([[20.0, 30.0], [np.nan, np.nan], [40.0, 30.0]])
+    depth = np.full((T, 60, 80), 0.6, np.float32)
+    out = lift_thumb(thumb_2d, depth, np.zeros((T, 1, 2)), np.zeros((T, 1), bool), np.zeros((T, 1, 3)), cam)
+    assert np.isnan(out[1]).all()
+    assert cam.robot_to_cam(out[0])[2] == pytest.approx(0.6) and np.allclose(cam.project(cam.robot_to_cam(out[2])), [40, 30])
+    # rigid mode: no depth video; the depth of the nearest visible flow point within 40 px
+    p = cam.cam_to_robot(cam.backproject(np.array([45.0, 30.0]), 0.8))
+    out = lift_thumb(thumb_2d, None, np.array([[[45.0, 30.0]]] * T), np.ones((T, 1), bool), np.array([[p]] * T), cam)
+    assert cam.robot_to_cam(out[2])[2] == pytest.approx(0.8) and np.allclose(cam.project(cam.robot_to_cam(out[2])), [40, 30])

@@ -225,16 +225,16 @@ def surface_normals(depth0: np.ndarray, uv: np.ndarray, camera: Camera, radius: 
     z0 = depth0[v, u].astype(np.float64)
     ok &= np.abs(z - z0[:, None]) < 0.02 + 0.03 * z0[:, None]  # same surface as the centre
     pts = camera.backproject(np.stack([uu, vv], -1).astype(np.float64), z)  # (n, k, 3)
-    normals = np.full((len(u), 3), np.nan)
-    for i in range(len(u)):
-        p = pts[i, ok[i]]
-        if len(p) < 6:
-            continue
-        c = p - p.mean(axis=0)
-        nrm = np.linalg.svd(c, full_matrices=False)[2][-1]
-        if nrm @ p.mean(axis=0) > 0:
-            nrm = -nrm
-        normals[i] = nrm
+    w = ok.astype(np.float64)
+    cnt = w.sum(axis=1)
+    mean = np.einsum("nk,nki->ni", w, pts) / np.maximum(cnt, 1)[:, None]
+    d = (pts - mean[:, None, :]) * w[..., None]
+    cov = np.einsum("nki,nkj->nij", d, d)
+    _, vec = np.linalg.eigh(cov)  # ascending eigenvalues: the first eigenvector is the plane normal
+    normals = vec[:, :, 0]
+    flip = np.einsum("ni,ni->n", normals, mean) > 0
+    normals[flip] *= -1
+    normals[cnt < 6] = np.nan
     return normals
 
 

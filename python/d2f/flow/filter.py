@@ -71,7 +71,7 @@ def reject_outliers_3d(points: np.ndarray, visible: np.ndarray, *, k: int = 8, m
     d2 = np.sum((p0[:, None, :] - p0[None, :, :]) ** 2, axis=2)
     d2[:, ~ok0] = np.inf
     np.fill_diagonal(d2, np.inf)
-    nbrs = np.argsort(d2, axis=1)[:, :k]  # (n, k): nearest at t = 0
+    nbrs = np.argpartition(d2, k - 1, axis=1)[:, :k]  # (n, k): nearest at t = 0 (any order)
     for t in range(1, T):
         vis = out[t] & ok0
         if vis.sum() < 3:

@@ -86,16 +86,20 @@ def _largest_component(m: np.ndarray, seeds: np.ndarray | None = None) -> np.nda
 
 
 class BoxGrabCut:
-    """A box (x0, y0, x1, y1) [px, inclusive–exclusive] refined with GrabCut to the object inside it."""
+    """A box (x0, y0, x1, y1) [px, inclusive–exclusive] refined with GrabCut to the object inside it.
+
+    GrabCut runs on the box plus a background margin, downscaled so its longer side is at most
+    ``max_side`` px; the mask is scaled back and kept inside the box.
+    """
 
     name = "box-grabcut"
 
-    def __init__(self, box: Sequence[float], iterations: int = 5):
+    def __init__(self, box: Sequence[float], iterations: int = 5, max_side: int = 480):
         b = np.asarray(box, dtype=np.float64)
         if b.shape != (4,) or not np.all(np.isfinite(b)):
             raise ValueError(f"expected a box as 4 numbers x0 y0 x1 y1 [px], got {list(np.ravel(b))}")
         self.box = b
-        self.iterations = int(iterations)
+        self.iterations, self.max_side = int(iterations), int(max_side)
 
     def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
         h, w = rgb.shape[:2]
@@ -109,10 +113,20 @@ class BoxGrabCut:
         mx, my = max(16, (x1 - x0) // 3), max(16, (y1 - y0) // 3)
         cx0, cy0, cx1, cy1 = max(x0 - mx, 0), max(y0 - my, 0), min(x1 + mx, w), min(y1 + my, h)
         crop = np.ascontiguousarray(rgb[cy0:cy1, cx0:cx1])
-        init = np.zeros(crop.shape[:2], np.uint8)
-        mc = _grabcut(crop, init, self.iterations, rect=(x0 - cx0, y0 - cy0, x1 - x0, y1 - y0))
-        if not mc.any():
+        # and at most max_side px: GrabCut's cost grows with the pixels; the mask is scaled back
+        f = min(1.0, self.max_side / max(crop.shape[:2]))
+        small = crop if f == 1.0 else cv2.resize(crop, (max(2, round(crop.shape[1] * f)), max(2, round(crop.shape[0] * f))),
+                                                 interpolation=cv2.INTER_AREA)
+        sx, sy = small.shape[1] / crop.shape[1], small.shape[0] / crop.shape[0]
+        rect = (int(round((x0 - cx0) * sx)), int(round((y0 - cy0) * sy)), max(1, int(round((x1 - x0) * sx))), max(1, int(round((y1 - y0) * sy))))
+        ms = _grabcut(small, np.zeros(small.shape[:2], np.uint8), self.iterations, rect=rect)
+        if not ms.any():
             raise ValueError(f"GrabCut found no object inside the box {self.box.tolist()}")
+        mc = ms if f == 1.0 else cv2.resize(ms.astype(np.float32), (crop.shape[1], crop.shape[0]), interpolation=cv2.INTER_LINEAR) > 0.5
+        # never outside the box
+        inside = np.zeros_like(mc)
+        inside[y0 - cy0:y1 - cy0, x0 - cx0:x1 - cx0] = True
+        mc &= inside
         m = np.zeros((h, w), bool)
         m[cy0:cy1, cx0:cx1] = mc
         return _largest_component(m)

@@ -29,17 +29,26 @@ def farthest_point_sampling(points: np.ndarray, n: int, seed: int) -> np.ndarray
     if n >= N:
         return np.arange(N)
     rng = np.random.default_rng(seed)
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    p = p - p.mean(axis=0)
+    x, y, z = (np.ascontiguousarray(p[:, k]) for k in range(3))
     chosen = np.empty(n, dtype=np.int64)
     chosen[0] = rng.integers(N)
-    d2 = np.sum((points - points[chosen[0]]) ** 2, axis=1)
-    for i in range(1, n):
-        chosen[i] = int(np.argmax(d2))
-        np.minimum(d2, np.sum((points - points[chosen[i]]) ** 2, axis=1), out=d2)
+    d2 = np.full(N, np.inf)
+    tmp, acc = np.empty(N), np.empty(N)
+    for i in range(n):
+        if i:
+            chosen[i] = int(np.argmax(d2))
+        c = p[chosen[i]]
+        np.subtract(x, c[0], out=tmp); np.multiply(tmp, tmp, out=acc)
+        np.subtract(y, c[1], out=tmp); tmp *= tmp; acc += tmp
+        np.subtract(z, c[2], out=tmp); tmp *= tmp; acc += tmp
+        np.minimum(d2, acc, out=d2)
     return chosen
 
 
 def sample_queries(mask: np.ndarray, depth0: np.ndarray, camera: Camera, n: int | None = None, *,
-                   seed: int = 0, erode_px: int = 3, max_candidates: int = 40000) -> np.ndarray:
+                   seed: int = 0, erode_px: int = 3, max_candidates: int = 20000) -> np.ndarray:
     """Query pixels (n×2) [px] (u, v) at integer pixel centres, on ``mask`` with valid ``depth0``.
 
     ``n`` defaults to :func:`default_num_points` of the mask's size. Candidates are first thinned to
