@@ -17,12 +17,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--camera", required=True, help='camera JSON {"width","height","K","T_robot_cam"} (OpenCV, camera-to-robot)')
     p.add_argument("--object", default="", help="the object's name (the detector's prompt)")
     p.add_argument("--instruction", default="", help="the task instruction ℓ (recorded in provenance)")
+    # without --mask, --box or --points: Grounding DINO + SAM 2 from --models-dir, prompted with --object
     loc = p.add_mutually_exclusive_group()
     loc.add_argument("--mask", help="object mask image or .npy (nonzero = object)")
     loc.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="object box [px], refined with GrabCut")
     loc.add_argument("--points", type=float, nargs="+", metavar="UV", help="positive point prompts u v [u v …] [px], refined with GrabCut")
-    p.add_argument("--localizer", choices=["auto", "grounded-sam"], default="auto",
-                   help="auto: --mask/--box/--points if given, else Grounding DINO + SAM 2 from --models-dir")
     p.add_argument("--tracker", choices=["lk", "cotracker3", "cotracker3-online"], default="lk")
     p.add_argument("--depth-video", help="per-frame depth .npy (T×H×W) [m]; without it: --depth-model, else rigid mode")
     p.add_argument("--align-depth", action="store_true", help="the depth video is relative: align it to D0 (scale and shift)")

@@ -34,13 +34,15 @@ def test_flow_command_with_a_depth_video(files, capsys):
     out = d / "out" / "flow.npz"
     code = cli.main(["flow", "--video", str(d / "frames"), "--rgb", str(d / "rgb.png"), "--depth", str(d / "depth.npy"),
                      "--camera", str(d / "cam.json"), "--object", "box", "--box", *map(str, s.box0()),
-                     "--depth-video", str(d / "depth_video.npy"), "-n", "64", "--out", str(out), "--quiet"])
+                     "--depth-video", str(d / "depth_video.npy"), "-n", "64", "--hand", "--out", str(out), "--quiet"])
     assert code == 0, capsys.readouterr().err
     text = capsys.readouterr().out
     assert "16 frames × 64 points" in text and "track" in text
     flow = ObjectFlow.load(out)
     assert flow.points.shape == (16, 64, 3) and flow.provenance["backends"]["depth"]["backend"] == "provided"
     assert flow.provenance["backends"]["localize"] == "box-grabcut" and flow.provenance["seed"] == 0
+    assert flow.thumb_2d.shape == (16, 2) and np.isnan(flow.thumb_2d).all()  # no hand in this video
+    assert flow.provenance["hand"]["frames_with_hand"] == 0 and "mediapipe" in flow.provenance["versions"]
     gt, gv, _ = s.ground_truth(flow.query_px)
     assert np.median(np.linalg.norm(flow.points - gt, axis=2)[flow.visible]) < 0.01
     assert (d / "out" / "flow_tracks.mp4").stat().st_size > 1000

@@ -300,3 +300,31 @@ def test_cotracker_checkpoint_is_loaded(hub_repo, tmp_path):
     torch.save({"gain": torch.tensor(0.5)}, ckpt)
     tracks, _ = CoTracker(repo, ckpt).track(np.zeros((3, 8, 8, 3), np.uint8), np.array([[4.0, 4.0]]))
     np.testing.assert_allclose(tracks[1], [[3.0, 4.0]])  # gain 0.5 from the checkpoint; frame 0 stays the query
+
+
+def test_cli_runs_the_learned_backends_from_the_models_folder(depth_anything_dir, hub_repo, tmp_path, capsys):
+    import shutil
+
+    from d2f import cli
+    from d2f.flow import synthetic
+    from d2f.flow.objectflow import ObjectFlow
+
+    repo, ckpt = hub_repo
+    root = tmp_path / "models"
+    shutil.copytree(depth_anything_dir, root / "depth-anything-v2")
+    shutil.copytree(repo, root / "co-tracker")
+    (root / "cotracker3").mkdir()
+    shutil.copy(ckpt, root / "cotracker3" / "scaled_offline.pth")
+    s = synthetic.box_scene(num_frames=4, width=96, height=72)
+    np.save(tmp_path / "v.npy", s.frames)
+    np.save(tmp_path / "d.npy", s.depth0)
+    s.camera.save(tmp_path / "c.json")
+    out = tmp_path / "f.npz"
+    code = cli.main(["flow", "--video", str(tmp_path / "v.npy"), "--depth", str(tmp_path / "d.npy"), "--camera", str(tmp_path / "c.json"),
+                     "--box", *map(str, s.box0()), "--tracker", "cotracker3", "--depth-model", "depth-anything-v2",
+                     "--models-dir", str(root), "-n", "8", "--out", str(out), "--quiet", "--no-overlay"])
+    assert code == 0, capsys.readouterr().err
+    flow = ObjectFlow.load(out)
+    b = flow.provenance["backends"]
+    assert b["track"] == "cotracker3" and b["depth"]["backend"] == "depth-anything-v2" and b["depth"]["aligned"]
+    np.testing.assert_allclose(flow.tracks_2d[3], flow.query_px + [3, 6])  # the stand-in's motion came through

@@ -64,7 +64,12 @@ def _versions() -> dict:
 
     import d2f
 
+    import sys
+
     v = {"d2f": getattr(d2f, "__version__", "?"), "numpy": np.__version__, "opencv": cv2.__version__}
+    for mod in ("torch", "transformers", "mediapipe"):  # the learned backends that ran, if any
+        if mod in sys.modules:
+            v[mod] = getattr(sys.modules[mod], "__version__", "?")
     return v
 
 
