@@ -54,7 +54,7 @@ def main() -> int:
         recall = (flow.visible & gv).sum() / gv.sum()
         print(f"\n{mode}: n = {flow.num_points}, median 3D error {1000 * np.median(err):.2f} mm, "
               f"{100 * recall:.1f}% of truly visible points visible")
-        print(f"| stage | median [s] |\n|---|---|")
+        print("| stage | median [s] |\n|---|---|")
         for k in runs[0]:
             print(f"| {k} | {statistics.median(r[k] for r in runs):.3f} |")
         print(f"| **total** | **{statistics.median(totals):.3f}** |")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("flow", help="extract the 3D object flow of a video (paper Sec. III-B)",
@@ -32,6 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--fps", type=float, help="frame rate (default: the video's, else 10)")
     p.add_argument("--movable-only", action="store_true", help="keep only tracks moving ≥ 1 px/frame (paper appendix)")
+    p.add_argument("--part-masks", help="per-frame part masks .npy (T×H×W bool): a point outside its frame's mask is invalid "
+                                        "there (paper appendix)")
+    p.add_argument("--parts", help="rigid mode: a part label image on I0 (.npy H×W int or PNG); one PnP pose per part")
     p.add_argument("--smooth", type=int, default=1, help="temporal smoothing window [frames] (1: none)")
     p.add_argument("--out", required=True, help="output ObjectFlow .npz")
     p.add_argument("--no-overlay", action="store_true", help="skip the overlay video and the 3D plot")
@@ -72,7 +77,21 @@ def _stages(args, inputs):
         from d2f.flow.hand import MediapipeHand
 
         hand = MediapipeHand()
-    return FlowStages(localizer, tracker, depth, hand)
+    part_masks = parts = None
+    if args.part_masks:
+        part_masks = np.load(args.part_masks, allow_pickle=False).astype(bool)
+        if part_masks.shape != inputs.frames.shape[:3]:
+            raise ValueError(f"expected --part-masks of shape {inputs.frames.shape[:3]} (T×H×W), got {part_masks.shape}")
+    if args.parts:
+        if args.parts.endswith(".npy"):
+            parts = np.load(args.parts, allow_pickle=False)
+        else:
+            import cv2
+
+            parts = cv2.imread(args.parts, cv2.IMREAD_GRAYSCALE)
+            if parts is None:
+                raise ValueError(f"cannot read the part label image {args.parts}")
+    return FlowStages(localizer, tracker, depth, hand, parts, part_masks)
 
 
 def run(args: argparse.Namespace) -> int:

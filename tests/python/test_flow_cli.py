@@ -73,3 +73,21 @@ def test_flow_command_without_a_prompt_or_models_says_what_is_missing(files, cap
     err = capsys.readouterr().err
     assert code == 2 and "--models-dir" in err and "grounding-dino" in err
     assert not (d / "x.npz").exists()
+
+
+def test_flow_command_with_part_masks(files, capsys):
+    d, s = files
+    masks = np.ones(s.frames.shape[:3], bool)
+    masks[8:] = False  # the part leaves its mask from frame 8: every point is invalid there
+    np.save(d / "parts.npy", masks)
+    out = d / "parts.npz"
+    code = cli.main(["flow", "--video", str(d / "frames"), "--depth", str(d / "depth.npy"), "--camera", str(d / "cam.json"),
+                     "--mask", str(d / "mask.png"), "--part-masks", str(d / "parts.npy"), "-n", "32", "--out", str(out),
+                     "--quiet", "--no-overlay"])
+    assert code == 0, capsys.readouterr().err
+    flow = ObjectFlow.load(out)
+    assert flow.visible[:8].any() and not flow.visible[8:].any()
+    np.save(d / "bad_parts.npy", masks[:3])
+    assert cli.main(["flow", "--video", str(d / "frames"), "--depth", str(d / "depth.npy"), "--camera", str(d / "cam.json"),
+                     "--mask", str(d / "mask.png"), "--part-masks", str(d / "bad_parts.npy"), "--out", str(out)]) == 2
+    assert "expected --part-masks of shape (16, 240, 320)" in capsys.readouterr().err

@@ -92,17 +92,15 @@ def test_relative_depth_video_aligned_to_d0(box):
 def test_rigid_mode_per_part_moves_the_door_and_keeps_the_frame():
     scene = synthetic.door_scene(seed=1)
     inputs = make_inputs(scene.frames, scene.rgb0, scene.depth0, scene.camera)
-    from d2f.flow.sample import sample_queries
-
-    q = sample_queries(scene.mask0(), scene.depth0, scene.camera, 120, seed=0)
-    _, _, qid = scene.ground_truth(q)
-    flow = extract_flow(inputs, FlowStages(GivenMask(scene.mask0()), parts=qid), FlowOptions(n=120, seed=0))
-    np.testing.assert_array_equal(flow.query_px, q)
-    gt, gt_vis, _ = scene.ground_truth(flow.query_px)
+    parts = scene.render.ids[0]  # a label image on I0: 1 = frame, 2 = door
+    flow = extract_flow(inputs, FlowStages(GivenMask(scene.mask0()), parts=parts), FlowOptions(n=120, seed=0))
+    gt, _, qid = scene.ground_truth(flow.query_px)
     err = np.linalg.norm(flow.points - gt, axis=2)
     for part in (1, 2):
         sel = flow.visible & (qid == part)[None, :]
-        assert np.median(err[sel]) <= 0.01, f"part {part}: {1000 * np.median(err[sel]):.1f} mm"
+        assert sel.any() and np.median(err[sel]) <= 0.01, f"part {part}: {1000 * np.median(err[sel]):.1f} mm"
     moved = np.linalg.norm(flow.points[-1] - flow.points[0], axis=1)
     vis_end = flow.visible[-1]
     assert np.all(moved[vis_end & (qid == 1)] < 0.005) and np.median(moved[vis_end & (qid == 2)]) > 0.05
+    with pytest.raises(ValueError, match="label image or 120 labels"):
+        extract_flow(inputs, FlowStages(GivenMask(scene.mask0()), parts=np.zeros(7, int)), FlowOptions(n=120, seed=0))

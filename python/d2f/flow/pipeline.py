@@ -55,7 +55,8 @@ class FlowStages:
     tracker: Tracker = field(default_factory=LucasKanade)
     depth: DepthSource | str = "rigid"
     hand: object | None = None
-    parts: np.ndarray | None = None        # (n,) labels for rigid mode, or None
+    parts: np.ndarray | None = None        # rigid mode's parts: an (H, W) label image on I0, or (n,) labels per query
+
     part_masks: np.ndarray | None = None   # (T, H, W) bool, or None
 
 
@@ -112,9 +113,9 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
         with stage("depth"):
             qi = np.round(queries).astype(int)
             p0_cam = cam.backproject(queries, inputs.depth0[qi[:, 1], qi[:, 0]])
-            rp = rigid_poses(tracks, track_vis, p0_cam, cam, parts=stages.parts, reproj_threshold=opt.rigid_reproj_px, seed=opt.seed)
+            labels = _part_labels(stages.parts, queries, inputs.size)
+            rp = rigid_poses(tracks, track_vis, p0_cam, cam, parts=labels, reproj_threshold=opt.rigid_reproj_px, seed=opt.seed)
         with stage("lift"):
-            labels = np.zeros(n, int) if stages.parts is None else np.asarray(stages.parts, int)
             points = np.full((T, n, 3), np.nan)
             visible = track_vis & rp.inliers
             # self-occlusion: a point whose D0 surface normal, moved with its part, faces away is hidden
@@ -166,6 +167,20 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
     prov["num_points"] = n
     prov["visible_fraction"] = float(visible.mean())
     return ObjectFlow(points, visible, tracks, track_vis, queries, mask, movable, cam, inputs.fps, thumb, thumb_2d, prov)
+
+
+def _part_labels(parts, queries: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(n,) int part label of each query: from an (H, W) label image on I0, or given per query."""
+    n = len(queries)
+    if parts is None:
+        return np.zeros(n, int)
+    p = np.asarray(parts)
+    if p.shape == tuple(size):
+        qi = np.round(queries).astype(int)
+        return p[qi[:, 1], qi[:, 0]].astype(int)
+    if p.shape != (n,):
+        raise ValueError(f"expected parts as an {size[0]}x{size[1]} label image or {n} labels (one per query), got shape {p.shape}")
+    return p.astype(int)
 
 
 def lift_thumb(thumb_2d: np.ndarray, depth_video: np.ndarray | None, tracks: np.ndarray, visible: np.ndarray,
