@@ -1,7 +1,7 @@
 # Put Bread in Bowl (paper, Experiments "Tasks"): a piece of bread and a green bowl placed randomly on
 # the workspace in front of the Franka; success when the bread is inside the bowl.
 name: bread_in_bowl
-physics: {solver_iterations: 30}
+physics: {solver_iterations: 80}
 robot:
   model: franka_panda
   q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]

@@ -2,6 +2,7 @@
 # random position and yaw; the lever handle must be turned (latch) before the hinge moves; success
 # when the door is opened >= 17 deg. The door faces -x (towards the robot); it opens towards the robot.
 name: open_door
+physics: {solver_iterations: 80}
 robot:
   model: franka_panda
   q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]

@@ -1,6 +1,7 @@
 # Open Drawer (paper, appendix "Open Drawer"): a partly opened drawer; success when it is opened to
 # >= 90 % of its full extension. The cabinet faces -x (towards the robot).
 name: open_drawer
+physics: {solver_iterations: 80}
 robot:
   model: franka_panda
   q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
@@ -33,9 +34,9 @@ articulations:
           - {type: box, size: [0.01, 0.31, 0.12], pose: {xyz: [0.145, 0, 0.06]}}        # back
           - {type: box, size: [0.30, 0.01, 0.12], pose: {xyz: [0, 0.15, 0.06]}}         # sides
           - {type: box, size: [0.30, 0.01, 0.12], pose: {xyz: [0, -0.15, 0.06]}}
-          - {type: box, size: [0.02, 0.12, 0.02], pose: {xyz: [-0.20, 0, 0.09]}}        # handle bar
-          - {type: box, size: [0.03, 0.015, 0.02], pose: {xyz: [-0.18, 0.05, 0.09]}}
-          - {type: box, size: [0.03, 0.015, 0.02], pose: {xyz: [-0.18, -0.05, 0.09]}}
+          - {type: box, size: [0.02, 0.12, 0.02], pose: {xyz: [-0.22, 0, 0.13]}}        # handle bar, 4 cm out (room for a finger)
+          - {type: box, size: [0.05, 0.015, 0.02], pose: {xyz: [-0.195, 0.05, 0.13]}}
+          - {type: box, size: [0.05, 0.015, 0.02], pose: {xyz: [-0.195, -0.05, 0.13]}}
         material: {friction: 0.6, pattern: checker, color: [0.8, 0.75, 0.6], color2: [0.6, 0.5, 0.35], texture_scale: 0.02}
 cameras:
   - {name: front, width: 640, height: 480, fov_y: 0.9, look_at: {eye: [0.2, 0.7, 0.6], target: [0.65, 0, 0.1]}}

@@ -2,6 +2,7 @@
 # facing its base; the door hinges at the bottom front edge; success when it is opened >= 60 deg.
 # Authored facing -x (towards the robot when the arc angle is 0).
 name: open_oven
+physics: {solver_iterations: 80}
 robot:
   model: franka_panda
   q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]

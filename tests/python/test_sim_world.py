@@ -196,3 +196,24 @@ def test_hiding_the_robot_changes_images_not_physics():
     np.testing.assert_array_equal(w.render("front").rgb, seen.rgb)
     with pytest.raises(ValueError, match="no object"):
         w.set_visible("unicorn", False)
+
+
+def test_opencv_finds_at_least_50_corners_on_the_rendered_tblock():
+    cv2 = pytest.importorskip("cv2")
+    w = sim.World.from_scene("push_t", seed=5)
+    for cam in ("front", "top"):
+        view = w.render(cam)
+        grey = cv2.cvtColor(np.ascontiguousarray(view.rgb), cv2.COLOR_RGB2GRAY)
+        mask = (view.seg == w.segmentation_id("tblock")).astype(np.uint8) * 255
+        corners = cv2.goodFeaturesToTrack(grey, maxCorners=1000, qualityLevel=0.01, minDistance=5, mask=mask)
+        assert corners is not None and len(corners) >= 50, cam
+
+
+def test_identical_worlds_render_bit_identical_images():
+    a, b = sim.World.from_scene("open_drawer", seed=6), sim.World.from_scene("open_drawer", seed=6)
+    for w in (a, b):
+        w.step(50)
+    va, vb = a.render("front"), b.render("front")
+    assert va.rgb.tobytes() == vb.rgb.tobytes()
+    assert va.depth.tobytes() == vb.depth.tobytes()
+    assert va.seg.tobytes() == vb.seg.tobytes()

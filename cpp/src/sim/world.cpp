@@ -539,18 +539,22 @@ struct World::Impl {
         r.arm_motor[i]->setPositionTarget(r.q_target[static_cast<Eigen::Index>(i)], r.kp);
         r.arm_motor[i]->setVelocityTarget(r.qd_target[static_cast<Eigen::Index>(i)], r.kd);
       }
-      for (int f = 0; f < 2; ++f) {
-        btMultiBodyJointMotor* m = r.finger_motor[f];
-        if (r.finger_force_mode) {
-          m->setPositionTarget(0.0, 0.0);
-          m->setVelocityTarget(-0.1, 1.0);
-          m->setMaxAppliedImpulse(r.finger_force * dt);
-        } else {
-          m->setPositionTarget(r.finger_target, 0.2);
-          m->setVelocityTarget(0.0, 1.0);
-          m->setMaxAppliedImpulse(r.effort[r.fingers[f]] * dt);
-        }
+      // The second finger mimics the first (URDF <mimic>, the hand's rack and pinion): it holds the
+      // first's position with up to its URDF effort, so a grasped object cannot slide between them.
+      btMultiBodyJointMotor* lead = r.finger_motor[0];
+      btMultiBodyJointMotor* follow = r.finger_motor[1];
+      if (r.finger_force_mode) {
+        // Closing: drive towards fully closed, the motor's force capped at the grasp force.
+        lead->setPositionTarget(0.0, 0.05);
+        lead->setMaxAppliedImpulse(r.finger_force * dt);
+      } else {
+        lead->setPositionTarget(r.finger_target, 0.2);
+        lead->setMaxAppliedImpulse(r.effort[r.fingers[0]] * dt);
       }
+      lead->setVelocityTarget(0.0, 1.0);
+      follow->setPositionTarget(r.body.mb->getJointPos(r.fingers[0]), 0.5);
+      follow->setVelocityTarget(r.body.mb->getJointVel(r.fingers[0]), 1.0);
+      follow->setMaxAppliedImpulse(r.effort[r.fingers[1]] * dt);
     }
     for (const auto& f : pending) {
       const Part& p = parts[f.part];
@@ -671,7 +675,7 @@ void World::Impl::build_robot(const RobotSpec& spec) {
   robot = std::make_unique<Robot>();
   Robot& r = *robot;
   std::vector<LinkBuild> bodies(1);  // [0] the base
-  std::vector<double> effort(1, 0.0), lower(1), upper(1);
+  std::vector<double> effort(1, 0.0), lower(1), upper(1), velocity(1, 0.0);
   std::vector<std::string> joint_names(1);
   bodies[0].name = model->getRoot()->name;
 
@@ -740,6 +744,7 @@ void World::Impl::build_robot(const RobotSpec& spec) {
       bodies.push_back(lb);
       const bool limited = j->limits && j->type != urdf::Joint::CONTINUOUS;
       effort.push_back(j->limits ? j->limits->effort : 100.0);
+      velocity.push_back(j->limits && j->limits->velocity > 0 ? j->limits->velocity : 10.0);
       lower.push_back(limited ? j->limits->lower : -1e9);
       upper.push_back(limited ? j->limits->upper : 1e9);
       joint_names.push_back(j->name);
@@ -762,6 +767,7 @@ void World::Impl::build_robot(const RobotSpec& spec) {
     r.effort[li] = effort[i + 1];
     r.body.constraints.emplace_back(new btMultiBodyJointLimitConstraint(r.body.mb.get(), li, lower[i + 1], upper[i + 1]));
     auto* motor = new btMultiBodyJointMotor(r.body.mb.get(), li, 0.0, effort[i + 1] * dt);
+    motor->setRhsClamp(velocity[i + 1]);  // the motor never asks for more than the URDF velocity limit
     r.body.constraints.emplace_back(motor);
     if (links[i].revolute) {
       r.arm.push_back(li);

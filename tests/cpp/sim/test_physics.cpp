@@ -150,13 +150,39 @@ TEST(SimPhysics, FrankaGraspsTheBreadAndLiftsItWithoutSlipping) {
   ASSERT_EQ(w.follow_trajectory(uniform_times(8, 0.0, 0.2), up).status, ActionStatus::kCompleted);
   w.step(120);
   const double slip = (position(relative()) - position(held)).norm();
-  EXPECT_LT(slip, 5e-3) << "bread slipped " << slip * 1e3 << " mm in the fingers";
+  EXPECT_LT(slip, 2e-3) << "bread slipped " << slip * 1e3 << " mm in the fingers";
   EXPECT_GT(position(w.body_pose("bread")).z() - position(bread).z(), 0.09) << "bread not lifted";
   RecordProperty("slip_mm", std::to_string(slip * 1e3));
   // Opening releases it: it falls back to the table.
   w.gripper_open(0.08, 1.0);
   w.step(240);
   EXPECT_LT(position(w.body_pose("bread")).z(), position(bread).z() + 0.01);
+}
+
+TEST(SimPhysics, FrankaGraspsTheDrawerHandleAndPullsItOpen) {
+  const kin::RobotModel panda = test::panda();
+  World w = load_world("open_drawer", 1);
+  const double q0 = w.joint_positions("cabinet")[0];
+  const Eigen::Vector3d bar = (w.link_pose("cabinet", "drawer") * Eigen::Vector4d(-0.22, 0, 0.13, 1)).head<3>();
+  const Eigen::Vector3d in = w.link_pose("cabinet", "base").block<3, 1>(0, 0);  // into the cabinet
+  Eigen::Matrix3d R;  // top-down, fingers closing along the pull
+  const Eigen::Vector3d z(0, 0, -1);
+  R << in.cross(z), in, z;
+  w.gripper_open(0.045);  // narrow enough to fit between the bar and the drawer front
+  const Eigen::MatrixXd above = line_waypoints(panda, w.robot_q(), bar + Eigen::Vector3d(0, 0, 0.1), bar + Eigen::Vector3d(0, 0, 0.1), R, 1);
+  Eigen::MatrixXd to_above(2, 7);
+  to_above << w.robot_q().transpose(), above.row(0);
+  w.follow_trajectory(Eigen::Vector2d(0.0, 2.0), to_above);
+  const Eigen::MatrixXd down = line_waypoints(panda, above.row(0).transpose(), bar + Eigen::Vector3d(0, 0, 0.1), bar, R, 6);
+  EXPECT_LT(w.follow_trajectory(uniform_times(6, 0.0, 0.2), down).final_tracking_error, 0.01);
+  EXPECT_NEAR(w.gripper_close(40.0).width, 0.02, 2e-3) << "fingers should stop on the 2 cm bar";
+  const double travel = 0.25 - q0 - 0.005;
+  const Eigen::MatrixXd out = line_waypoints(panda, down.row(5).transpose(), bar, bar - travel * in, R, 11);
+  const TrajectoryResult r = w.follow_trajectory(uniform_times(11, 0.0, 0.25), out);
+  EXPECT_EQ(r.status, ActionStatus::kCompleted);
+  EXPECT_LT(r.final_tracking_error, 0.02);
+  EXPECT_GT(w.joint_positions("cabinet")[0], 0.9 * 0.25);
+  EXPECT_TRUE(w.success().success) << w.success().message;
 }
 
 // Pulls a link at a point fixed on it with a force along a fixed world direction for `seconds`.
