@@ -217,3 +217,38 @@ def test_identical_worlds_render_bit_identical_images():
     assert va.rgb.tobytes() == vb.rgb.tobytes()
     assert va.depth.tobytes() == vb.depth.tobytes()
     assert va.seg.tobytes() == vb.seg.tobytes()
+
+
+def test_cameras_are_placed_in_the_robot_frame(tmp_path):
+    import d2f
+
+    scene = f"""\
+name: frames
+robot: {{urdf: {d2f.robots.path("franka_panda")}, base_pose: {{xyz: [0.3, -0.2, 0.0], rpy: [0, 0, 0.7]}}}}
+bodies:
+  - name: table
+    static: true
+    shapes: [{{type: box, size: [3, 3, 0.05], pose: {{xyz: [0, 0, -0.025]}}}}]
+  - name: box
+    mass: 0.2
+    shapes: [{{type: box, size: [0.1, 0.06, 0.04], pose: {{xyz: [0, 0, 0.02]}}}}]
+    pose: {{xyz: [0.8, 0.3, 0.0]}}
+cameras:
+  - {{name: cam, width: 320, height: 240, fov_y: 0.8, look_at: {{eye: [0.9, -0.5, 0.6], target: [0.5, 0.05, 0.0]}}}}
+"""
+    path = tmp_path / "frames.yaml"
+    path.write_text(scene)
+    w = sim.World.from_scene(path)
+    T_world_robot = w.robot_base_pose
+    assert np.allclose(T_world_robot[:3, 3], [0.3, -0.2, 0.0])
+    cam = w.camera("cam")
+    view = w.render(cam)
+    points, uv = sim.backproject(view.depth, cam)  # robot frame
+    on_box = view.seg[uv[:, 1], uv[:, 0]] == w.segmentation_id("box")
+    assert on_box.sum() > 200
+    world_pts = points[on_box] @ T_world_robot[:3, :3].T + T_world_robot[:3, 3]
+    B = w.body_pose("box")
+    local = (world_pts - B[:3, 3]) @ B[:3, :3] - [0.0, 0.0, 0.02]
+    half = np.array([0.05, 0.03, 0.02])
+    assert np.all(np.abs(local) <= half + 2e-3)
+    assert np.all(np.max(np.abs(local) / half, axis=1) > 1 - 0.1)  # on the surface, not inside

@@ -159,6 +159,35 @@ TEST(SimPhysics, FrankaGraspsTheBreadAndLiftsItWithoutSlipping) {
   EXPECT_LT(position(w.body_pose("bread")).z(), position(bread).z() + 0.01);
 }
 
+TEST(SimPhysics, FrankaPutsTheBreadInTheBowlAndTheTaskSucceeds) {
+  const kin::RobotModel panda = test::panda();
+  World w = load_world("bread_in_bowl", 3);
+  w.step(24);
+  const Pose bread = w.body_pose("bread");
+  const Eigen::Vector3d bowl = position(w.body_pose("bowl"));
+  Eigen::Matrix3d R;
+  const Eigen::Vector3d y = bread.block<3, 1>(0, 1), z(0, 0, -1);
+  R << y.cross(z), y, z;
+  const Eigen::Vector3d grasp = position(bread) + Eigen::Vector3d(0, 0, 0.022), up(0, 0, 0.15);
+  const Eigen::MatrixXd above = line_waypoints(panda, w.robot_q(), grasp + up, grasp + up, R, 1);
+  Eigen::MatrixXd to_above(2, 7);
+  to_above << w.robot_q().transpose(), above.row(0);
+  w.follow_trajectory(Eigen::Vector2d(0.0, 2.0), to_above);
+  const Eigen::MatrixXd down = line_waypoints(panda, above.row(0).transpose(), grasp + up, grasp, R, 6);
+  w.follow_trajectory(uniform_times(6, 0.0, 0.25), down);
+  w.gripper_close(40.0);
+  const Eigen::MatrixXd lift = line_waypoints(panda, down.row(5).transpose(), grasp, grasp + up, R, 6);
+  w.follow_trajectory(uniform_times(6, 0.0, 0.25), lift);
+  // Carry it over the bowl, 12 cm above its bottom, and let go.
+  const Eigen::Vector3d drop = bowl + Eigen::Vector3d(0, 0, 0.12 + 0.022);
+  const Eigen::MatrixXd carry = line_waypoints(panda, lift.row(5).transpose(), grasp + up, drop, R, 10);
+  EXPECT_EQ(w.follow_trajectory(uniform_times(10, 0.0, 0.25), carry).status, ActionStatus::kCompleted);
+  EXPECT_FALSE(w.success().success) << "not yet released: " << w.success().message;
+  w.gripper_open(0.08, 0.5);
+  w.step(480);
+  EXPECT_TRUE(w.success().success) << w.success().message;
+}
+
 TEST(SimPhysics, FrankaGraspsTheDrawerHandleAndPullsItOpen) {
   const kin::RobotModel panda = test::panda();
   World w = load_world("open_drawer", 1);
