@@ -19,5 +19,6 @@ void bind_kin(pybind11::module_& m);
 void bind_spline(pybind11::module_& m);
 void bind_traj(pybind11::module_& m);
 void bind_control(pybind11::module_& m);
+void bind_cloud(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
 }  // namespace d2f::bindings

@@ -8,5 +8,6 @@ PYBIND11_MODULE(_core, m) {
   d2f::bindings::bind_spline(m);
   d2f::bindings::bind_traj(m);
   d2f::bindings::bind_control(m);
+  d2f::bindings::bind_cloud(m);
   d2f::bindings::bind_sim(m);
 }

@@ -27,5 +27,6 @@ target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE
 target_include_directories(test_sim_alloc SYSTEM PRIVATE /usr/include/bullet)
 # Control: the C face (its binary counts allocations), and an out-of-tree consumer of the installed package.
 d2f_add_test(test_control control/test_control.cpp)
+d2f_add_test(test_cloud cloud/test_cloud.cpp)
 add_test(NAME control.find_package_consumer
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR})

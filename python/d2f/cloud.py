@@ -1,0 +1,57 @@
+"""d2f.cloud — point-cloud processing and grasp candidates (C++ engine, PCL inside).
+
+Points are (N, 3) float64 arrays in metres. Import explicitly: ``from d2f import cloud``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from d2f import _core
+from d2f._core import GraspCandidate, GraspOptions, GraspView, crop_box, estimate_normals, knn, remove_outliers
+
+__all__ = [
+    "GraspCandidate",
+    "GraspOptions",
+    "GraspView",
+    "crop_box",
+    "estimate_normals",
+    "grasp_candidates",
+    "knn",
+    "remove_outliers",
+    "voxel_downsample",
+]
+
+
+def _points(a, name: str) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"expected {name} of shape (N, 3), got {a.shape}")
+    return a
+
+
+def voxel_downsample(points, voxel: float = 0.015, seed: int = 0) -> np.ndarray:
+    """Indices of one random point per occupied cube of side ``voxel`` [m] (paper: 1.5 cm)."""
+    return np.asarray(_core.voxel_downsample(_points(points, "points"), voxel, seed), dtype=np.int64)
+
+
+def grasp_candidates(points, normals=None, *, camera_position, obstacles=None, k_normals: int = 15,
+                     **options: Any) -> list[GraspCandidate]:
+    """Parallel-jaw grasp candidates on an object's cloud (paper appendix "Grasp Selection": up to 20
+    from the camera's view and 20 from straight down, collision-filtered). ``normals`` default to PCA
+    normals facing the camera; keyword options are the fields of `GraspOptions` (``table_height``,
+    ``solid_below_surface``, ``per_view``, ...)."""
+    points = _points(points, "points")
+    camera_position = np.asarray(camera_position, dtype=np.float64)
+    if normals is None:
+        normals = estimate_normals(points, min(k_normals, len(points)), camera_position)
+    normals = _points(normals, "normals")
+    obstacles = np.zeros((0, 3)) if obstacles is None else _points(obstacles, "obstacles")
+    opts = GraspOptions()
+    for key, value in options.items():
+        if key.startswith("_") or not hasattr(opts, key):
+            raise ValueError(f"unknown grasp option {key!r}")
+        setattr(opts, key, value)
+    return _core.grasp_candidates(points, normals, camera_position, obstacles, opts)
