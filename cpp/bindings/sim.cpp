@@ -8,6 +8,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -162,6 +163,12 @@ void bind_sim(py::module_& parent) {
       .def_property_readonly("gripper_width", &World::gripper_width, "[m]")
       .def("robot_link_pose", &World::robot_link_pose, py::arg("link"))
       .def("set_robot_q", &World::set_robot_q, py::arg("q"), "Reset the arm at rest (setup, not an action).")
+      .def("set_robot_targets",
+           [](World& w, const VectorRef& q, const std::optional<Eigen::VectorXd>& qd) {
+             w.set_robot_targets(q, qd ? *qd : Eigen::VectorXd::Zero(q.size()));
+           },
+           py::arg("q"), py::arg("qd") = py::none(),
+           "Set the arm's joint-motor targets (q (7) clamped into the limits, qd (7) or zeros), held by step().")
       .def("follow_trajectory",
            [](World& w, const VectorRef& times, const Eigen::Ref<const Eigen::MatrixXd>& q, double settle_time, double kp, double kd) {
              TrajectoryOptions o;

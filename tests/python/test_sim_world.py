@@ -252,3 +252,17 @@ cameras:
     half = np.array([0.05, 0.03, 0.02])
     assert np.all(np.abs(local) <= half + 2e-3)
     assert np.all(np.max(np.abs(local) / half, axis=1) > 1 - 0.1)  # on the surface, not inside
+
+
+def test_robot_targets_are_held_by_step():
+    w = sim.World.from_scene("open_door", seed=0)
+    q = w.robot_q + np.array([0.3, 0.2, -0.2, 0.3, 0.1, -0.2, 0.4])
+    w.set_robot_targets(q)
+    w.step(int(1.5 / w.timestep))
+    np.testing.assert_allclose(w.robot_q, q, atol=2e-3)
+    np.testing.assert_allclose(w.robot_qd, 0.0, atol=1e-2)
+    w.set_robot_targets(np.full(7, 10.0))  # clamped into the limits
+    with pytest.raises(ValueError, match="7 values"):
+        w.set_robot_targets(np.zeros(6))
+    with pytest.raises(ValueError, match="finite"):
+        w.set_robot_targets(np.full(7, np.nan))

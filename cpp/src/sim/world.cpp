@@ -198,6 +198,7 @@ struct World::Impl {
     Eigen::VectorXd effort;    // per multibody link
     std::map<std::string, std::pair<int, Pose>> links;  // URDF link → (multibody link, T_link-authored)
     Eigen::VectorXd q_target, qd_target;
+    Eigen::VectorXd arm_lower, arm_upper;
     double kp = 0.3, kd = 1.0;
     bool finger_force_mode = false;
     double finger_target = 0.04, finger_force = 0.0;
@@ -792,6 +793,12 @@ void World::Impl::build_robot(const RobotSpec& spec) {
   for (int f : r.fingers) r.body.mb->setJointPos(f, r.finger_target);
   r.q_target = spec.q;
   r.qd_target = Eigen::VectorXd::Zero(7);
+  r.arm_lower.resize(7);
+  r.arm_upper.resize(7);
+  for (int i = 0; i < 7; ++i) {
+    r.arm_lower[i] = lower[r.arm[i] + 1];
+    r.arm_upper[i] = upper[r.arm[i] + 1];
+  }
   update_kinematics(*r.body.mb);
 }
 
@@ -969,6 +976,14 @@ void World::set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   r.q_target = q;
   r.qd_target.setZero();
   impl_->update_kinematics(*r.body.mb);
+}
+
+void World::set_robot_targets(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
+  d2f::check_finite_vector(q, 7, "q");
+  d2f::check_finite_vector(qd, 7, "qd");
+  r.q_target = q.cwiseMax(r.arm_lower).cwiseMin(r.arm_upper);
+  r.qd_target = qd;
 }
 
 TrajectoryResult World::follow_trajectory(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const Eigen::MatrixXd>& q,

@@ -144,6 +144,11 @@ class World {
   Pose robot_link_pose(const std::string& link) const;
   /// Resets the arm to `q` (7) at rest and makes it the position target (setup, not an action).
   void set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q);
+  /// Sets the arm's joint-motor targets, held by every following `step` (a controller's or an RL
+  /// policy's command; `follow_trajectory` sets them itself). The motors are effort-limited.
+  /// @param q (7) [rad], clamped into the joint limits; @param qd (7) [rad/s] feed-forward velocity.
+  /// @throws std::invalid_argument on a bad size or NaN, or without a robot.
+  void set_robot_targets(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd);
   /// Follows a timed joint trajectory with Bullet joint motors limited by the URDF efforts: the
   /// trajectory's q(τ) and q̇(τ) are the motors' position and velocity targets each step, τ = 0 now,
   /// until its last time plus `options.settle_time`. The sampler is the planner's
