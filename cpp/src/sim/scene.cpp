@@ -2,6 +2,8 @@
 
 #include <d2f/sim/scene.hpp>
 
+#include "internal.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
@@ -174,6 +176,11 @@ void parse_shape(const Field& f, const Context& ctx, std::vector<Shape>& out) {
     if (f.has("scale")) {
       s.mesh_scale = f.at("scale").vec(3);
       if ((s.mesh_scale.array() <= 0).any()) fail(f.path + ".scale", "expected three positive factors");
+    }
+    try {
+      detail::load_obj(s.mesh_file, s.mesh_scale);  // read it now, so a bad file is reported with its field
+    } catch (const std::invalid_argument& e) {
+      fail(f.path + ".file", e.what());
     }
   } else if (type == "bowl") {
     append_bowl(f, out);

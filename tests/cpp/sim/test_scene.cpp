@@ -70,6 +70,19 @@ TEST(SimScene, MissingMeshFileIsNamed) {
                {"bodies[1].shapes[0].file", "no_such.obj", "does not exist"});
 }
 
+TEST(SimScene, UnreadableMeshIsNamed) {
+  const std::string dir = ::testing::TempDir();
+  std::ofstream(dir + "/empty.obj") << "# no faces\nv 0 0 0\n";
+  std::string yaml = replace(kMinimal, "{type: box, size: [0.05, 0.05, 0.05], pose: {xyz: [0, 0, 0.025]}}", "{type: mesh, file: empty.obj}");
+  try {
+    parse_scene(yaml, dir);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bodies[1].shapes[0].file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no faces"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SimScene, OtherMistakesAreNamed) {
   expect_error(replace(kMinimal, "    mass: 0.1\n", "    mass: 0.1\n    colour: red\n"), {"bodies[1].colour", "unknown field"});
   expect_error(replace(kMinimal, "size: [1, 1, 0.05]", "size: [1, 1]"), {"bodies[0].shapes[0].size", "3 numbers"});
