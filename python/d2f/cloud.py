@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from d2f import _core
+from d2f._options import make_options
 from d2f._core import GraspCandidate, GraspOptions, GraspView, crop_box, estimate_normals, knn, remove_outliers
 
 __all__ = [
@@ -49,9 +50,5 @@ def grasp_candidates(points, normals=None, *, camera_position, obstacles=None, k
         normals = estimate_normals(points, min(k_normals, len(points)), camera_position)
     normals = _points(normals, "normals")
     obstacles = np.zeros((0, 3)) if obstacles is None else _points(obstacles, "obstacles")
-    opts = GraspOptions()
-    for key, value in options.items():
-        if key.startswith("_") or not hasattr(opts, key):
-            raise ValueError(f"unknown grasp option {key!r}")
-        setattr(opts, key, value)
+    opts = make_options(GraspOptions, options, "grasp")
     return _core.grasp_candidates(points, normals, camera_position, obstacles, opts)

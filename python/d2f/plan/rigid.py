@@ -9,25 +9,11 @@ from typing import Any
 import numpy as np
 
 from d2f import _core
+from d2f._options import make_options
 from d2f.plan.align import time_align
 from d2f.plan.plan import Plan
 
 __all__ = ["optimize_rigid_grasp", "make_joint_plan", "plan_rigid_grasp"]
-
-
-def _options(cls, overrides: dict[str, Any], where: str):
-    opts = cls()
-    for key, value in overrides.items():
-        if not hasattr(opts, key) or key.startswith("_"):
-            fields = sorted(k for k in dir(opts) if not k.startswith("_"))
-            raise ValueError(f"unknown {where} option {key!r}; known options: {', '.join(fields)}")
-        if isinstance(value, str):  # enums by name: algorithm="slsqp", initialisation="hold", ...
-            enum = type(getattr(opts, key))
-            if not hasattr(enum, "__members__") or value not in enum.__members__:
-                raise ValueError(f"{where} option {key}={value!r} is not one of {list(getattr(enum, '__members__', {}))}")
-            value = enum.__members__[value]
-        setattr(opts, key, value)
-    return opts
 
 
 def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _core.RigidGraspResult:
@@ -38,7 +24,7 @@ def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _
     w_s=1, w_m=0.01`` as in the paper; ``algorithm="lbfgs"``, ``max_evaluations``, …).
     Raises ValueError on invalid input; other outcomes are the result's ``status``.
     """
-    opts = _options(_core.RigidGraspOptions, options, "optimize_rigid_grasp")
+    opts = make_options(_core.RigidGraspOptions, options, "optimize_rigid_grasp")
     points_tcp = np.ascontiguousarray(points_tcp, dtype=np.float64)
     if points_tcp.ndim != 2 or points_tcp.shape[1] != 3:
         raise ValueError(f"expected points_tcp of shape (n, 3), got {points_tcp.shape}")
