@@ -53,6 +53,7 @@ void bind_traj(py::module_& m) {
       .def_readwrite("algorithm", &RigidGraspOptions::algorithm)
       .def_readwrite("initialisation", &RigidGraspOptions::initialisation)
       .def_readwrite("max_evaluations", &RigidGraspOptions::max_evaluations)
+      .def_readwrite("lbfgs_memory", &RigidGraspOptions::lbfgs_memory, "L-BFGS corrections stored")
       .def_readwrite("ftol_rel", &RigidGraspOptions::ftol_rel)
       .def_readwrite("xtol_rel", &RigidGraspOptions::xtol_rel)
       .def_readwrite("max_time", &RigidGraspOptions::max_time, "[s], 0 = none");

@@ -40,6 +40,7 @@ void validate_options(const RigidGraspOptions& o) {
   check_weight(o.xtol_rel, "xtol_rel");
   check_weight(o.max_time, "max_time");
   if (!(o.manipulability_epsilon > 0.0)) invalid("RigidGraspOptions.manipulability_epsilon must be > 0");
+  if (o.lbfgs_memory < 1) invalid("RigidGraspOptions.lbfgs_memory must be >= 1, got " + std::to_string(o.lbfgs_memory));
   if (o.max_evaluations < 1) {
     invalid("RigidGraspOptions.max_evaluations must be >= 1, got " + std::to_string(o.max_evaluations));
   }
@@ -407,6 +408,7 @@ RigidGraspResult optimize_rigid_grasp(const kin::RobotModel& robot, const Eigen:
     nlopt_set_upper_bounds(opt.get(), ub.data());
   }
   nlopt_set_maxeval(opt.get(), options.max_evaluations);
+  nlopt_set_vector_storage(opt.get(), static_cast<unsigned>(options.lbfgs_memory));
   nlopt_set_ftol_rel(opt.get(), options.ftol_rel);
   nlopt_set_xtol_rel(opt.get(), options.xtol_rel);
   if (options.max_time > 0.0) nlopt_set_maxtime(opt.get(), options.max_time);

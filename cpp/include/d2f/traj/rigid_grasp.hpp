@@ -57,6 +57,7 @@ struct RigidGraspOptions {
   Algorithm algorithm = Algorithm::kLbfgs;
   Initialisation initialisation = Initialisation::kRigidIk;
   int max_evaluations = 2000;  ///< objective evaluations, ≥ 1
+  int lbfgs_memory = 10;       ///< corrections stored by L-BFGS / variable-metric (NLopt "vector storage"), ≥ 1
   double ftol_rel = 1e-7;      ///< relative cost tolerance, ≥ 0
   double xtol_rel = 1e-7;      ///< relative variable tolerance, ≥ 0
   double max_time = 0.0;       ///< [s], 0 = no limit
