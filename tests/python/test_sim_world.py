@@ -266,3 +266,23 @@ def test_robot_targets_are_held_by_step():
         w.set_robot_targets(np.zeros(6))
     with pytest.raises(ValueError, match="finite"):
         w.set_robot_targets(np.full(7, np.nan))
+
+
+_FORKED: dict = {}
+
+
+def _render_in_child() -> int:
+    return int(_FORKED["world"].render("front").rgb.astype(np.int64).sum())
+
+
+def test_rendering_works_in_a_forked_child():
+    import multiprocessing as mp
+
+    w = sim.World.from_scene("push_t", seed=1)
+    expected = int(w.render("front").rgb.astype(np.int64).sum())  # starts this process's render worker
+    _FORKED["world"] = w
+    try:
+        with mp.get_context("fork").Pool(1) as pool:
+            assert pool.apply(_render_in_child) == expected
+    finally:
+        _FORKED.clear()

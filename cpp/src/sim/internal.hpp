@@ -5,6 +5,11 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <utility>
 #include <cstdint>
 #include <vector>
 
@@ -43,6 +48,10 @@ struct RenderItem {
 /// part's frame, Lambert shading. Buffers live here and are reused between frames.
 class Rasterizer {
  public:
+  Rasterizer() = default;
+  Rasterizer(const Rasterizer&) = delete;
+  Rasterizer& operator=(const Rasterizer&) = delete;
+  ~Rasterizer();
   void render(const std::vector<RenderItem>& items, const std::vector<Pose>& part_poses, const std::vector<bool>& hidden,
               const Camera& camera, RgbdImage& out);
 
@@ -53,6 +62,25 @@ class Rasterizer {
   std::vector<Eigen::Vector3f> cam_;     // vertices in the camera frame, per item
   std::vector<Eigen::Vector3f> normals_; // camera-frame face normals of this frame
   std::vector<Eigen::Matrix<float, 3, 4>> part_from_cam_;
+
+  // Shading of a row range; the second half of the rows goes to one worker thread, started at the
+  // first render and kept (no allocation afterwards).
+  struct Frame {
+    const std::vector<RenderItem>* items = nullptr;
+    RgbdImage* out = nullptr;
+    float fx = 0, fy = 0, cx = 0, cy = 0, skew = 0;
+    Eigen::Vector3f light = Eigen::Vector3f::UnitZ();
+  };
+  void shade_rows(int y0, int y1);
+  void work();
+  Frame frame_;
+  std::unique_ptr<std::thread> worker_;
+  long worker_pid_ = 0;  // the process that started the worker
+  std::mutex mutex_;
+  std::condition_variable wake_, finished_;
+  std::uint64_t job_ = 0, done_ = 0;
+  std::pair<int, int> job_rows_{0, 0};
+  bool quit_ = false;
 };
 
 /// Procedural colour of a material at a point of its part frame [m], channels in [0, 1].

@@ -2,6 +2,8 @@
 // image for planar triangles), then a deferred shading pass (solid procedural texture + Lambert).
 #include "internal.hpp"
 
+#include <unistd.h>
+
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
@@ -14,23 +16,39 @@
 namespace d2f::sim::detail {
 namespace {
 
-inline std::uint32_t hash3(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
-  std::uint32_t h = seed * 0x9E3779B1u;
-  h ^= static_cast<std::uint32_t>(x) * 0x85EBCA77u;
-  h = (h ^ (h >> 15)) * 0x2C1B3C6Du;
-  h ^= static_cast<std::uint32_t>(y) * 0xC2B2AE3Du;
-  h = (h ^ (h >> 13)) * 0x297A2D39u;
-  h ^= static_cast<std::uint32_t>(z) * 0x27D4EB2Fu;
-  h = (h ^ (h >> 16)) * 0x85EBCA6Bu;
-  return h ^ (h >> 13);
+// Lattice values from a fixed permutation table (Perlin's construction): three lookups per corner.
+struct Lattice {
+  std::uint8_t perm[512];
+  float value[256];
+  Lattice() {
+    std::uint32_t h = 0x9E3779B9u;
+    auto next = [&h] {
+      h ^= h << 13;
+      h ^= h >> 17;
+      h ^= h << 5;
+      return h;
+    };
+    for (int i = 0; i < 256; ++i) perm[i] = static_cast<std::uint8_t>(i);
+    for (int i = 255; i > 0; --i) std::swap(perm[i], perm[next() % static_cast<std::uint32_t>(i + 1)]);
+    for (int i = 0; i < 256; ++i) perm[256 + i] = perm[i];
+    for (int i = 0; i < 256; ++i) value[i] = static_cast<float>(next() & 0xFFFF) / 65535.0f;
+  }
+};
+
+const Lattice& lattice_table() {
+  static const Lattice table;
+  return table;
 }
 
-inline float lattice(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
-  return static_cast<float>(hash3(x, y, z, seed) & 0xFFFFFF) * (1.0f / 16777215.0f);
+inline float lattice(const Lattice& L, std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
+  const int a = L.perm[(x + static_cast<std::int32_t>(seed * 37u)) & 255];
+  const int b = L.perm[(a + y) & 255];
+  return L.value[L.perm[(b + z) & 255]];
 }
 
 // Trilinear value noise in [0, 1].
 float value_noise(const Eigen::Vector3f& p, std::uint32_t seed) {
+  const Lattice& L = lattice_table();
   const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
   const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy), iz = static_cast<std::int32_t>(fz);
   float tx = p.x() - fx, ty = p.y() - fy, tz = p.z() - fz;
@@ -38,10 +56,10 @@ float value_noise(const Eigen::Vector3f& p, std::uint32_t seed) {
   ty = ty * ty * (3 - 2 * ty);
   tz = tz * tz * (3 - 2 * tz);
   auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
-  const float c00 = lerp(lattice(ix, iy, iz, seed), lattice(ix + 1, iy, iz, seed), tx);
-  const float c10 = lerp(lattice(ix, iy + 1, iz, seed), lattice(ix + 1, iy + 1, iz, seed), tx);
-  const float c01 = lerp(lattice(ix, iy, iz + 1, seed), lattice(ix + 1, iy, iz + 1, seed), tx);
-  const float c11 = lerp(lattice(ix, iy + 1, iz + 1, seed), lattice(ix + 1, iy + 1, iz + 1, seed), tx);
+  const float c00 = lerp(lattice(L, ix, iy, iz, seed), lattice(L, ix + 1, iy, iz, seed), tx);
+  const float c10 = lerp(lattice(L, ix, iy + 1, iz, seed), lattice(L, ix + 1, iy + 1, iz, seed), tx);
+  const float c01 = lerp(lattice(L, ix, iy, iz + 1, seed), lattice(L, ix + 1, iy, iz + 1, seed), tx);
+  const float c11 = lerp(lattice(L, ix, iy + 1, iz + 1, seed), lattice(L, ix + 1, iy + 1, iz + 1, seed), tx);
   return lerp(lerp(c00, c10, ty), lerp(c01, c11, ty), tz);
 }
 
@@ -177,10 +195,73 @@ void Rasterizer::render(const std::vector<RenderItem>& items, const std::vector<
     tri_base += ntri;
   }
 
-  // Shading: light from above and a little behind the camera, given in the robot frame.
+  // Shading: light from above and a little behind the camera, given in the robot frame. Rows are
+  // shaded independently, half of them on the worker thread: the result does not depend on the split.
   const Eigen::Vector3f light_world = Eigen::Vector3f(0.3f, -0.2f, 1.0f).normalized();
-  const Eigen::Vector3f light = (T_cam_world.block<3, 3>(0, 0).cast<float>() * light_world).normalized();
-  for (int y = 0; y < H; ++y) {
+  frame_ = Frame{&items, &out, fx, fy, cx, cy, skew, (T_cam_world.block<3, 3>(0, 0).cast<float>() * light_world).normalized()};
+  const bool threaded = std::thread::hardware_concurrency() >= 2 && H >= 64;
+  if (threaded && !worker_) {
+    worker_ = std::make_unique<std::thread>([this] { work(); });
+    worker_pid_ = ::getpid();
+  }
+  // In a forked child (multiprocessing) the worker does not exist: shade everything here.
+  if (!threaded || worker_pid_ != ::getpid()) {
+    shade_rows(0, H);
+    return;
+  }
+  const int split = H / 2;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    job_rows_ = {split, H};
+    ++job_;
+  }
+  wake_.notify_one();
+  shade_rows(0, split);
+  std::unique_lock<std::mutex> lock(mutex_);
+  finished_.wait(lock, [this] { return done_ == job_; });
+}
+
+void Rasterizer::work() {
+  std::uint64_t seen = 0;
+  for (;;) {
+    std::pair<int, int> rows;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return quit_ || job_ != seen; });
+      if (quit_) return;
+      seen = job_;
+      rows = job_rows_;
+    }
+    shade_rows(rows.first, rows.second);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = seen;
+    }
+    finished_.notify_one();
+  }
+}
+
+Rasterizer::~Rasterizer() {
+  if (!worker_) return;
+  if (worker_pid_ != ::getpid()) {
+    (void)worker_.release();  // a forked child's copy of the parent's thread handle: never join it
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    quit_ = true;
+  }
+  wake_.notify_one();
+  worker_->join();
+}
+
+void Rasterizer::shade_rows(int y0, int y1) {
+  const std::vector<RenderItem>& items = *frame_.items;
+  RgbdImage& out = *frame_.out;
+  const int W = out.width;
+  const float fx = frame_.fx, fy = frame_.fy, cx = frame_.cx, cy = frame_.cy, skew = frame_.skew;
+  const Eigen::Vector3f light = frame_.light;
+  for (int y = y0; y < y1; ++y) {
     for (int x = 0; x < W; ++x) {
       const std::size_t idx = static_cast<std::size_t>(y) * W + x;
       std::uint8_t* rgb = &out.rgb[idx * 3];
@@ -191,7 +272,7 @@ void Rasterizer::render(const std::vector<RenderItem>& items, const std::vector<
         rgb[0] = 30; rgb[1] = 32; rgb[2] = 36;
         continue;
       }
-      // Exact ray–plane depth of the triangle hit: z = d / (n · ray).
+      // Exact ray–plane depth of the triangle hit: 1/z is affine in the image over a plane.
       const float z = 1.0f / zinv_[idx];
       out.depth[idx] = z;
       out.seg[idx] = items[k].seg_id;

@@ -7,8 +7,10 @@
 ///
 /// Model vs workspace (STYLE.md 6): the sampled `Scene` is the immutable model; the World owns the
 /// simulation state and the render buffers. Stepping does not allocate after the first contacts.
-/// Determinism: single-threaded, fixed step; the same scene, seed and calls give bit-identical states
-/// and images. One World must not be used from two threads at once.
+/// Determinism: the physics is single-threaded with a fixed step; the renderer shades half of the rows
+/// on one worker thread of its own (each pixel is computed alone, so the split changes nothing). The
+/// same scene, seed and calls give bit-identical states and images. One World must not be used from
+/// two threads at once.
 
 #include <d2f/sim/scene.hpp>
 #include <d2f/spline/joint_trajectory.hpp>
@@ -181,7 +183,9 @@ class World {
   const std::vector<Camera>& cameras() const;
   /// Index of a named camera. @throws std::invalid_argument listing the cameras.
   int camera_index(const std::string& name) const;
-  /// Renders RGB, depth and segmentation from a camera (headless, CPU, deterministic).
+  /// Renders RGB, depth and segmentation from a camera (headless, CPU, deterministic): a z-buffer
+  /// rasteriser over the tessellated primitives (curved surfaces within 0.05 mm) with exact per-pixel
+  /// plane depth, solid procedural textures in each body's frame and Lambert shading.
   RgbdImage render(const Camera& camera) const;
   /// As above into `out`; allocation-free when `out` already has the camera's size.
   void render(const Camera& camera, RgbdImage& out) const;
