@@ -19,7 +19,7 @@ bodies:
       - {type: box, size: [0.15, 0.05, 0.03], pose: {xyz: [-0.075, 0, 0.015]}}
     material: {friction: 0.4, pattern: checker, color: [0.85, 0.2, 0.15], color2: [0.95, 0.85, 0.75], texture_scale: 0.01, texture_seed: 3}
     pose: {xyz: [0.55, 0, 0.02]}
-    random: {x: [-0.12, 0.12], y: [-0.12, 0.12], yaw: [-3.14159, 3.14159]}
+    random: {x: [-0.08, 0.08], y: [-0.08, 0.08], yaw: [-3.14159, 3.14159]}   # stays on the board
 pusher: {radius: 0.012, length: 0.05, height: 0.025, speed: 0.15, material: {friction: 0.3, pattern: solid, color: [0.2, 0.4, 0.9]}}
 cameras:
   - {name: front, width: 640, height: 480, fov_y: 0.8, look_at: {eye: [1.05, 0.0, 0.6], target: [0.55, 0, 0.02]}}

@@ -101,8 +101,8 @@ TEST(SimScene, SamplingIsSeededAndWithinRanges) {
     const Scene a = sample_scene(s, seed), b = sample_scene(s, seed);
     EXPECT_EQ(a.bodies[2].pose, b.bodies[2].pose);
     const Eigen::Vector3d d = a.bodies[2].pose.block<3, 1>(0, 3) - nominal.block<3, 1>(0, 3);
-    EXPECT_LE(std::abs(d.x()), 0.12 + 1e-12);
-    EXPECT_LE(std::abs(d.y()), 0.12 + 1e-12);
+    EXPECT_LE(std::abs(d.x()), 0.08 + 1e-12);
+    EXPECT_LE(std::abs(d.y()), 0.08 + 1e-12);
     EXPECT_EQ(d.z(), 0.0);
     differs = differs || !a.bodies[2].pose.isApprox(sample_scene(s, seed + 1).bodies[2].pose);
   }
