@@ -95,7 +95,8 @@ void bind_sim(py::module_& parent) {
   py::enum_<ActionStatus>(m, "ActionStatus", "How a long action ended.")
       .value("completed", ActionStatus::kCompleted, "ran to the end")
       .value("blocked", ActionStatus::kBlocked, "did not start: the pusher's start pose overlaps an object")
-      .value("unstable", ActionStatus::kUnstable, "non-finite or exploding state; the world was restored");
+      .value("unstable", ActionStatus::kUnstable, "non-finite or exploding state; the world was restored")
+      .value("unreachable", ActionStatus::kUnreachable, "no IK solution along the robot's push path");
 
   py::class_<TrajectoryResult>(m, "TrajectoryResult", "Result of World.follow_trajectory.")
       .def_readonly("status", &TrajectoryResult::status)

@@ -496,8 +496,14 @@ Scene parse_root(const YAML::Node& root, const Context& ctx) {
   if (f.has("robot")) s.robot = parse_robot(f.at("robot"), ctx);
   if (f.has("pusher")) {
     const Field p = f.at("pusher");
-    p.only({"radius", "length", "height", "speed", "material"});
+    p.only({"body", "radius", "length", "height", "speed", "material"});
     s.pusher.present = true;
+    if (p.has("body")) {
+      const std::string body = p.at("body").str();
+      if (body != "cylinder" && body != "robot") fail(p.path + ".body", "unknown pusher body \"" + body + "\"; expected cylinder or robot");
+      s.pusher.use_robot = body == "robot";
+      if (s.pusher.use_robot && !s.robot.present) fail(p.path + ".body", "a robot pusher needs a 'robot:' section");
+    }
     if (p.has("radius")) s.pusher.radius = positive(p.at("radius"));
     if (p.has("length")) s.pusher.length = positive(p.at("length"));
     if (p.has("height")) s.pusher.height = p.at("height").num();

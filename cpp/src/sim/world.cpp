@@ -8,6 +8,7 @@
 
 #include <d2f/core/check.hpp>
 #include <d2f/core/error.hpp>
+#include <d2f/kin/robot_model.hpp>
 #include <d2f/sim/world.hpp>
 
 #include "internal.hpp"
@@ -202,6 +203,7 @@ struct World::Impl {
     double kp = 0.3, kd = 1.0;
     bool finger_force_mode = false;
     double finger_target = 0.04, finger_force = 0.0;
+    std::unique_ptr<kin::RobotModel> kinematics;  // base → panda_grasptarget, for the robot push
   };
 
   Scene scene;
@@ -789,6 +791,8 @@ void World::Impl::build_robot(const RobotSpec& spec) {
               std::to_string(lower[r.arm[i] + 1]) + ", " + std::to_string(upper[r.arm[i] + 1]) + "]");
     r.body.mb->setJointPos(r.arm[i], spec.q[i]);
   }
+  if (r.links.count("panda_grasptarget"))
+    r.kinematics = std::make_unique<kin::RobotModel>(kin::RobotModel::from_urdf_file(spec.urdf, model->getRoot()->name, "panda_grasptarget"));
   r.finger_target = spec.gripper_width / 2;
   for (int f : r.fingers) r.body.mb->setJointPos(f, r.finger_target);
   r.q_target = spec.q;
@@ -816,7 +820,7 @@ World World::from_scene(const Scene& scene_template, std::uint64_t seed) {
   for (const Body& b : w.scene.bodies) w.build_body(b);
   for (const Articulation& a : w.scene.articulations) w.build_articulation(a);
   if (w.scene.robot.present) w.build_robot(w.scene.robot);
-  if (w.scene.pusher.present) w.build_pusher(w.scene.pusher);
+  if (w.scene.pusher.present && !w.scene.pusher.use_robot) w.build_pusher(w.scene.pusher);
   w.hidden.assign(w.parts.size(), false);
   w.user_hidden.assign(w.parts.size(), false);
   w.hidden_now.assign(w.parts.size(), false);
@@ -1071,7 +1075,7 @@ GripperResult World::gripper_close(double force, double duration) {
 
 PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, double distance) {
   Impl& w = *impl_;
-  if (!w.pusher) invalid("the scene \"" + w.scene.name + "\" has no pusher (add a 'pusher:' section)");
+  if (!w.pusher && !w.scene.pusher.use_robot) invalid("the scene \"" + w.scene.name + "\" has no pusher (add a 'pusher:' section)");
   if (!std::isfinite(c_x) || !std::isfinite(c_y) || !std::isfinite(dir_x) || !std::isfinite(dir_y) || !std::isfinite(distance))
     invalid("push: c_x, c_y, direction and distance must be finite");
   const double norm = std::hypot(dir_x, dir_y);
@@ -1079,6 +1083,7 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
   if (!(distance >= 0 && distance <= 2.0)) invalid("push: expected a distance in [0, 2] m, got " + std::to_string(distance));
   const PusherSpec& ps = w.scene.pusher;
   const Eigen::Vector3d d(dir_x / norm, dir_y / norm, 0.0);
+  if (ps.use_robot) return push_with_robot(c_x, c_y, d, distance);
   const double z_push = ps.height + ps.length / 2, z_hover = z_push + 0.1;
   auto at = [](const Eigen::Vector3d& p) {
     Pose T = Pose::Identity();
@@ -1133,6 +1138,83 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
   w.place_pusher(w.park_pose());
   w.hidden[w.pusher_part] = true;
   w.pusher_parked = true;
+  return result;
+}
+
+// The Franka as the pusher: fingers closed, hand pointing down with its x axis along the push, the
+// fingertips (7.4 mm past the TCP in franka_panda.urdf) at the pusher height; a straight TCP line
+// solved by IK every centimetre, executed by the joint motors like any trajectory.
+PushResult World::push_with_robot(double c_x, double c_y, const Eigen::Vector3d& d, double distance) {
+  Impl& w = *impl_;
+  auto& r = const_cast<Impl::Robot&>(w.need_robot());
+  if (!r.kinematics) invalid("push: the robot has no panda_grasptarget link to push with");
+  const PusherSpec& ps = w.scene.pusher;
+  constexpr double kTipBelowTcp = 0.1124 - 0.105;
+  Eigen::Matrix3d R;
+  const Eigen::Vector3d z(0, 0, -1);
+  R << d, z.cross(d), z;
+  const Pose T_robot_world = inverse(r.body.T_world_base);
+  const Eigen::Vector3d start(c_x, c_y, ps.height + kTipBelowTcp), lift(0, 0, 0.1);
+  PushResult result;
+  // Joint waypoints along a straight TCP line a → b, every centimetre; false if IK fails.
+  auto line = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, Eigen::VectorXd& seed, std::vector<Eigen::VectorXd>& out) {
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
+    for (int i = 1; i <= n; ++i) {
+      Pose T = Pose::Identity();
+      T.block<3, 3>(0, 0) = R;
+      T.block<3, 1>(0, 3) = a + (b - a) * (static_cast<double>(i) / n);
+      const auto sol = r.kinematics->ik(T_robot_world * T, seed);
+      if (!sol.success()) return false;
+      seed = sol.q;
+      out.push_back(sol.q);
+    }
+    return true;
+  };
+  std::vector<Eigen::VectorXd> approach, stroke, away;
+  Eigen::VectorXd seed = robot_q();
+  Pose hover = Pose::Identity();
+  hover.block<3, 3>(0, 0) = R;
+  hover.block<3, 1>(0, 3) = start + lift;
+  const auto first = r.kinematics->ik(T_robot_world * hover, seed);
+  if (!first.success()) {
+    result.status = ActionStatus::kUnreachable;
+    return result;
+  }
+  seed = first.q;
+  approach.push_back(first.q);
+  const Eigen::Vector3d end = start + distance * d;
+  if (!line(start + lift, start, seed, approach) || !line(start, end, seed, stroke) || !line(end, end + lift, seed, away)) {
+    result.status = ActionStatus::kUnreachable;
+    return result;
+  }
+  // Timed legs: the move to the hover pose at ≤ 0.8 rad/s (≥ 1 s), then the lines at the push speed.
+  auto run = [&](const Eigen::VectorXd& from, const std::vector<Eigen::VectorXd>& q, double first_dt, double dt) {
+    Eigen::VectorXd times(static_cast<Eigen::Index>(q.size()) + 1);
+    Eigen::MatrixXd Q(times.size(), 7);
+    times[0] = 0.0;
+    Q.row(0) = from.transpose();
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      times[static_cast<Eigen::Index>(i) + 1] = first_dt + dt * static_cast<double>(i);
+      Q.row(static_cast<Eigen::Index>(i) + 1) = q[i].transpose();
+    }
+    TrajectoryOptions o;
+    o.settle_time = 0.05;
+    const TrajectoryResult t = follow_trajectory(times, Q, o);
+    result.steps += t.steps;
+    return t.status;
+  };
+  r.finger_force_mode = true;  // close the fingers while approaching
+  r.finger_force = 20.0;
+  const double step_dt = 0.01 / ps.speed;
+  const double to_hover = std::max(1.0, (approach[0] - robot_q()).cwiseAbs().maxCoeff() / 0.8);
+  const std::vector<Eigen::VectorXd> down(approach.begin() + 1, approach.end());
+  ActionStatus s = run(robot_q(), {approach[0]}, to_hover, step_dt);
+  if (s == ActionStatus::kCompleted) s = run(robot_q(), down, step_dt, step_dt);
+  const Eigen::Vector3d tcp0 = robot_link_pose("panda_grasptarget").block<3, 1>(0, 3);
+  if (s == ActionStatus::kCompleted) s = run(robot_q(), stroke, step_dt, step_dt);
+  result.distance = (robot_link_pose("panda_grasptarget").block<3, 1>(0, 3) - tcp0).dot(d);
+  if (s == ActionStatus::kCompleted) s = run(robot_q(), away, step_dt, step_dt);
+  result.status = s;
   return result;
 }
 

@@ -62,6 +62,35 @@ TEST(SimPhysics, PushMovesTheTBlockAlongThePushByAboutTheDistance) {
   }
 }
 
+TEST(SimPhysics, TheFrankaPushesABoxWithItsClosedFingers) {
+  const std::string yaml = R"(
+name: robot_push
+physics: {solver_iterations: 80}
+robot: {model: franka_panda}
+pusher: {body: robot, height: 0.01, speed: 0.1}
+bodies:
+  - name: table
+    static: true
+    shapes: [{type: box, size: [1.2, 1.2, 0.05], pose: {xyz: [0.45, 0, -0.025]}}]
+  - name: box
+    mass: 0.3
+    shapes: [{type: box, size: [0.05, 0.05, 0.05], pose: {xyz: [0, 0, 0.025]}}]
+    pose: {xyz: [0.5, 0.0, 0.0]}
+)";
+  World w = World::from_scene(parse_scene(yaml, ".", test::scene_options()), 0);
+  w.step(24);
+  const Eigen::Vector3d before = position(w.body_pose("box"));
+  const PushResult r = w.push(0.42, 0.0, 1.0, 0.0, 0.12);
+  ASSERT_EQ(r.status, ActionStatus::kCompleted);
+  EXPECT_NEAR(r.distance, 0.12, 0.01);
+  w.step(120);
+  const Eigen::Vector3d moved = position(w.body_pose("box")) - before;
+  EXPECT_GT(moved.x(), 0.05) << moved.transpose();
+  EXPECT_LT(moved.x(), 0.10) << moved.transpose();
+  EXPECT_LT(std::abs(moved.y()), 0.015) << moved.transpose();
+  EXPECT_EQ(w.push(3.0, 0.0, 1.0, 0.0, 0.1).status, ActionStatus::kUnreachable);
+}
+
 TEST(SimPhysics, APushThatStartsInsideAnObjectIsBlocked) {
   World w = load_world("push_t", 0);
   const Eigen::Vector3d p = position(w.body_pose("tblock"));

@@ -90,6 +90,8 @@ TEST(SimScene, OtherMistakesAreNamed) {
   expect_error(std::string(kMinimal) + "task: {type: push_t, object: nothing, goal: {}}\n", {"task.object", "nothing"});
   expect_error(std::string(kMinimal) + "cameras: [{width: 10, height: 10, fov_y: 0.8}]\n", {"cameras[0].T_robot_cam"});
   expect_error("name: [unclosed", {"not valid YAML"});
+  expect_error(std::string(kMinimal) + "pusher: {body: robot}\n", {"pusher.body", "robot:"});
+  expect_error(std::string(kMinimal) + "pusher: {body: hand}\n", {"pusher.body", "hand"});
   EXPECT_THROW(load_scene_file("/no/such/scene.yaml"), std::invalid_argument);
 }
 

@@ -137,10 +137,13 @@ struct RobotSpec {
   double finger_friction = 1.5;
 };
 
-/// A cylindrical pusher body for the push primitive (paper Sec. III-C, Push-T): moved along the push
-/// by a velocity-driven kinematic body, so the contact with objects is resolved by the solver.
+/// The push primitive's pusher (paper Sec. III-C, Push-T): a cylinder moved along the push as a
+/// kinematic body, so the contact with objects is resolved by the solver; or (`use_robot`) the
+/// Franka's closed fingers following an IK-planned straight line.
 struct PusherSpec {
   bool present = false;
+  bool use_robot = false; ///< `body: robot`: push with the Franka's closed fingers, tips at `height`
+
   double radius = 0.01;   ///< [m]
   double length = 0.05;   ///< [m]
   double height = 0.03;   ///< height of the pusher's lower end above the world z = 0 plane [m]

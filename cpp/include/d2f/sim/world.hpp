@@ -37,6 +37,7 @@ enum class ActionStatus {
   kCompleted,  ///< ran to the end
   kBlocked,    ///< did not start: the pusher's start pose overlaps an object
   kUnstable,   ///< the simulation produced a non-finite or exploding state; the world was restored
+  kUnreachable,  ///< did not start: no inverse-kinematics solution along the robot's push path
 };
 
 /// Result of `World::follow_trajectory`.
@@ -175,7 +176,8 @@ class World {
 
   // ---- push primitive (paper Sec. III-C)
   /// Lowers the pusher at (c_x, c_y), moves it by `distance` along the unit direction
-  /// (dir_x, dir_y) at the scene's pusher speed, then lifts it away.
+  /// (dir_x, dir_y) at the scene's pusher speed, then lifts it away. With `pusher: {body: robot}` the
+  /// Franka does it: fingers closed, pointing down, tips at the pusher height, along an IK path.
   /// @throws std::invalid_argument if the scene has no pusher, the direction is zero, distance < 0 or NaN.
   PushResult push(double c_x, double c_y, double dir_x, double dir_y, double distance);
 
@@ -212,6 +214,7 @@ class World {
 
  private:
   explicit World(std::unique_ptr<Impl> impl);
+  PushResult push_with_robot(double c_x, double c_y, const Eigen::Vector3d& d, double distance);
   std::unique_ptr<Impl> impl_;
 };
 
