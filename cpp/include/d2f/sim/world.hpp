@@ -77,7 +77,7 @@ struct TrajectoryOptions {
   double kd = 1.0;            ///< velocity gain
 };
 
-/// Gripper modes.
+/// Result of `World::gripper_open` and `World::gripper_close`.
 struct GripperResult {
   int steps = 0;
   double width = 0.0;  ///< finger opening at the end [m]
