@@ -142,20 +142,28 @@ def test_save_restore_is_exact_and_picklable():
 
 
 def test_long_calls_release_the_gil():
+    import time
+
     w = sim.World.from_scene("push_t", seed=0)
-    ticks = []
+    stamps: list[float] = []
     stop = threading.Event()
 
     def count():
         while not stop.is_set():
-            ticks.append(1)
+            stamps.append(time.perf_counter())
 
     t = threading.Thread(target=count)
     t.start()
-    w.step(2000)
+    time.sleep(0.01)
+    t0 = time.perf_counter()
+    w.step(20000)  # ~0.1-0.3 s of C++
+    t1 = time.perf_counter()
     stop.set()
     t.join()
-    assert len(ticks) > 10
+    # With the GIL held, the other thread could not run at all in the middle of the call.
+    middle = [s for s in stamps if t0 + 0.25 * (t1 - t0) < s < t0 + 0.75 * (t1 - t0)]
+    assert len(middle) > 10
+
 
 
 def test_execute_a_plan_with_the_planners_sampler():
