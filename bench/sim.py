@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     pushes, seconds, frames = (5, 1.0, 3) if args.quick else (40, 5.0, 20)
     print(f"machine: {describe()}")
-    print(f"median of {args.repeats} runs; physics step 1/240 s, single thread")
+    print(f"median of {args.repeats} runs; physics: step 1/240 s, one thread; render: two threads")
     print()
     print("| measurement | size | result | target |")
     print("|---|---|---|---|")

@@ -35,9 +35,9 @@ articulations:
         mass: 0.4
         shapes:
           - {type: box, size: [0.012, 0.40, 0.22], pose: {xyz: [-0.006, 0, 0.11]}}
-          - {type: box, size: [0.02, 0.22, 0.015], pose: {xyz: [-0.045, 0, 0.19]}}     # handle bar
-          - {type: box, size: [0.03, 0.015, 0.015], pose: {xyz: [-0.025, 0.10, 0.19]}} # handle posts
-          - {type: box, size: [0.03, 0.015, 0.015], pose: {xyz: [-0.025, -0.10, 0.19]}}
+          - {type: box, size: [0.02, 0.22, 0.015], pose: {xyz: [-0.062, 0, 0.19]}}     # handle bar, 5 cm out (room for a finger)
+          - {type: box, size: [0.05, 0.015, 0.015], pose: {xyz: [-0.037, 0.10, 0.19]}} # handle posts
+          - {type: box, size: [0.05, 0.015, 0.015], pose: {xyz: [-0.037, -0.10, 0.19]}}
         material: {friction: 0.6, pattern: checker, color: [0.55, 0.55, 0.58], color2: [0.2, 0.2, 0.22], texture_scale: 0.02}
 cameras:
   - {name: front, width: 640, height: 480, fov_y: 0.9, look_at: {eye: [0.05, -0.5, 0.6], target: [0.6, 0, 0.12]}}

@@ -260,7 +260,7 @@ TEST(SimPhysics, PullingTheOvenHandleOpensTheDoor) {
   EXPECT_LT(std::abs(w.joint_positions("oven")[0]), 0.02) << "the door must stay closed on its own";
   EXPECT_FALSE(w.success().success);
   const Eigen::Vector3d out = -w.link_pose("oven", "base").block<3, 1>(0, 0);  // the oven's front direction
-  pull(w, "oven", "door", Eigen::Vector3d(-0.052, 0, 0.19), 4.0 * out, 1.0);
+  pull(w, "oven", "door", Eigen::Vector3d(-0.072, 0, 0.19), 4.0 * out, 1.0);  // at the handle bar
   w.step(240);
   EXPECT_GT(w.joint_positions("oven")[0], 60.0 * M_PI / 180) << w.success().message;
   EXPECT_TRUE(w.success().success) << w.success().message;
