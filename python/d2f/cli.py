@@ -15,6 +15,7 @@ _COMMANDS: list[str] = [
     "d2f.robots_cli",
     "d2f.flow_cli",
     "d2f.sim_cli",
+    "d2f.tasks_cli",
 ]
 
 

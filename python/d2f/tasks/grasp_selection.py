@@ -22,12 +22,14 @@ class GraspChoice:
     distance: float  # [m] to the thumb or to the nearest movable point
 
 
-def select_grasp(grasp_positions, thumb=None, movable_points=None, radius: float = 0.02) -> GraspChoice:
+def select_grasp(grasp_positions, thumb=None, movable_points=None, radius: float = 0.02, tie_m: float = 0.0) -> GraspChoice:
     """Choose among grasp candidates given by their TCP positions (G, 3) [m].
 
     ``thumb`` (T, 3) [m], NaN where the hand was not seen: the first frame t at which some grasp is
     within ``radius`` (paper: 2 cm) of the thumb decides, and the nearest such grasp wins.
-    Otherwise ``movable_points`` (n, 3): the grasp nearest to any of them wins.
+    Otherwise ``movable_points`` (n, 3): the grasp nearest to any of them wins; with ``tie_m`` > 0,
+    the grasps within ``tie_m`` of that nearest distance tie (e.g. all lie on the part), and the one
+    passing closest to the thumb track wins (the hand is still the best hint of where to hold).
     Raises ValueError when there is no candidate, or neither a thumb near a grasp nor movable points.
     """
     g = np.asarray(grasp_positions, dtype=np.float64)
@@ -54,4 +56,11 @@ def select_grasp(grasp_positions, thumb=None, movable_points=None, radius: float
         raise ValueError("the movable points are all NaN")
     d = np.linalg.norm(g[:, None, :] - m[None, :, :], axis=2).min(axis=1)
     i = int(d.argmin())
+    if tie_m > 0 and thumb is not None:
+        th = np.asarray(thumb, dtype=np.float64)
+        th = th[np.isfinite(th).all(axis=1)]
+        tied = np.nonzero(d <= d[i] + tie_m)[0]
+        if len(th) and len(tied) > 1:
+            near = np.linalg.norm(g[tied, None, :] - th[None, :, :], axis=2).min(axis=1)
+            i = int(tied[near.argmin()])
     return GraspChoice(index=i, reason="movable_part", timestep=None, distance=float(d[i]))

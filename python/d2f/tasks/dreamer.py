@@ -1,0 +1,277 @@
+"""The offline "dreamer": the ``sim`` video generator (DESIGN.md, "Offline defaults").
+
+It performs the instructed task in a *copy* of the scene — a separate Bullet world built from the same
+scene file with the same sampled initial state — with a scripted, visible hand and the robot hidden
+(paper Sec. III-B: no robot in the frame), and renders RGB frames from the task camera. The hand is a
+skin-coloured compound body (palm, four fingers, thumb, wrist) moved kinematically, frame by frame;
+the grasped object moves with it (bread) or its part moves about its joint (oven door, drawer).
+
+``d2f.sim.World`` cannot add a body to a built world, so the copy is a composed scene: the task's
+YAML with its random draws replaced by the original world's sampled poses and joint positions, plus
+the hand body. It also reports the hand's pinch point per frame as ``Video.thumb`` (robot frame),
+standing in for the hand detector on these rendered hands (paper appendix "Grasp Selection").
+"""
+
+from __future__ import annotations
+
+import copy
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from d2f.tasks.specs import TaskSpec, handle_position, task_spec
+from d2f.video import Video, prompt_for
+
+__all__ = ["DreamVideo", "SimDreamer", "hand_body"]
+
+_SKIN = [0.86, 0.64, 0.52]
+_SKIN2 = [0.74, 0.52, 0.42]
+_AWAY = np.array([0.0, 0.0, 5.0])  # where the hand waits before it enters (far above the scene)
+
+
+@dataclass
+class DreamVideo(Video):
+    """A dreamed `Video` with the simulator's depth of each frame, (T, H, W) float32 [m] (0 = nothing),
+    standing in for the video-depth estimator of paper Sec. III-B (SpatialTrackerV2) offline."""
+
+    depth: np.ndarray | None = None
+
+
+def hand_body(gap: float, name: str = "hand") -> dict:
+    """A right hand as a scene body, in the pinch frame: origin at the pinch point between the thumb
+    and the fingers, x the closing axis (thumb on +x), z from the pinch towards the palm."""
+    g = gap / 2.0
+    fingers = [{"type": "capsule", "radius": 0.0085, "length": 0.05,
+                "pose": {"xyz": [-(g + 0.009), y, 0.035]}} for y in (0.027, 0.009, -0.009, -0.027)]
+    return {
+        "name": name,
+        "mass": 0.4,
+        "shapes": [
+            {"type": "box", "size": [0.03 + gap, 0.085, 0.028], "pose": {"xyz": [0.0, 0.0, 0.082]}},        # palm
+            *fingers,
+            {"type": "capsule", "radius": 0.0105, "length": 0.045, "pose": {"xyz": [g + 0.011, 0.0, 0.042]}},  # thumb
+            {"type": "cylinder", "radius": 0.03, "length": 0.12, "pose": {"xyz": [0.0, 0.0, 0.155]}},         # wrist
+        ],
+        "material": {"friction": 0.8, "pattern": "noise", "color": _SKIN, "color2": _SKIN2, "texture_scale": 0.01,
+                     "texture_seed": 11},
+        "pose": {"xyz": _AWAY.tolist()},
+    }
+
+
+def _rpy(R: np.ndarray) -> list[float]:
+    """roll, pitch, yaw with R = Rz(yaw) Ry(pitch) Rx(roll) (the scene schema's order)."""
+    pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
+    return [float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))]
+
+
+def _pose_yaml(T: np.ndarray) -> dict:
+    return {"xyz": [float(v) for v in T[:3, 3]], "rpy": _rpy(np.asarray(T)[:3, :3])}
+
+
+def compose_scene(source_yaml: Path, world, hand: dict) -> dict:
+    """The scene of ``world`` with its sampled state written in (no random draws left) and ``hand``."""
+    import yaml  # PyYAML (a dependency of transformers)
+
+    scene = yaml.safe_load(Path(source_yaml).read_text())
+    scene = copy.deepcopy(scene)
+    for body in scene.get("bodies", []):
+        body.pop("random", None)
+        if not body.get("static", False):
+            body["pose"] = _pose_yaml(np.asarray(world.body_pose(body["name"])))
+    for art in scene.get("articulations", []):
+        art.pop("random", None)
+        art["pose"] = _pose_yaml(np.asarray(world.link_pose(art["name"], "base")))
+        q = np.asarray(world.joint_positions(art["name"]))
+        for link, qi in zip(art.get("links", []), q):
+            link["joint"]["initial"] = float(qi)
+    for shape_owner in scene.get("bodies", []) + [a.get("base", {}) for a in scene.get("articulations", [])]:
+        for s in shape_owner.get("shapes", []):  # mesh files relative to the source scene
+            if s.get("type") == "mesh" and not Path(s["file"]).is_absolute():
+                s["file"] = str((Path(source_yaml).parent / s["file"]).resolve())
+    scene["name"] = f"{scene.get('name', 'scene')}_dream"
+    scene.setdefault("bodies", []).append(hand)
+    return scene
+
+
+def _smooth(u):
+    """Minimum-jerk time scaling on [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+
+
+def _frame(x_axis, approach) -> np.ndarray:
+    """Rotation of the pinch frame: x the closing axis, z = -approach (towards the palm)."""
+    z = -np.asarray(approach, dtype=float)
+    z /= np.linalg.norm(z)
+    x = np.asarray(x_axis, dtype=float)
+    x = x - (x @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _pose(R, p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, p
+    return T
+
+
+class SimDreamer:
+    """``VideoGenerator`` "sim": the task performed by a scripted hand in a copy of the scene.
+
+    ``frames``: video length; ``fps``: its rate; ``camera``: the task camera's name. ``generate``
+    checks that ``rgb0`` is the copy's robot-free first frame (the dream starts from I0) and records
+    the largest pixel difference in provenance.
+    """
+
+    name = "sim"
+
+    def __init__(self, task: str | TaskSpec, seed: int = 0, *, frames: int = 40, fps: float = 10.0,
+                 camera: str = "front", scene: str | Path | None = None):
+        self.spec = task if isinstance(task, TaskSpec) else task_spec(task)
+        if int(frames) < 8:
+            raise ValueError(f"the dreamer needs at least 8 frames, got {frames}")
+        self.seed, self.frames, self.fps, self.camera = int(seed), int(frames), float(fps), camera
+        self.scene = scene if scene is not None else self.spec.scene
+
+    # --- the copy of the scene ------------------------------------------------------------------
+    def _world(self):
+        import d2f.sim
+
+        original = d2f.sim.World.from_scene(self.scene, self.seed)
+        gap = self.spec.hand_width if self.spec.kind == "rigid" else self.spec.handle_width
+        scene = compose_scene(d2f.sim.scene_path(self.scene), original, hand_body(gap))
+        import json
+
+        with tempfile.TemporaryDirectory(prefix="d2f-dream-") as tmp:
+            path = Path(tmp) / "dream.yaml"
+            path.write_text(json.dumps(scene))  # JSON is YAML
+            world = d2f.sim.World.from_scene(path, self.seed)
+        world.set_visible("robot", False)
+        return original, world
+
+    # --- scripts: per frame, the hand's pinch pose and the object's state -------------------------
+    def _script_rigid(self, world):
+        spec, T = self.spec, self.frames
+        obj0 = np.asarray(world.body_pose(spec.object))
+        bowl = np.asarray(world.body_pose("bowl"))[:3, 3]
+        # pinch across the bread's width (its y), from above, at mid-height (a hand grabs it there)
+        R = _frame(obj0[:3, 1], [0.0, 0.0, -1.0])
+        grasp = obj0[:3, 3] + np.array([0.0, 0.0, 0.03])
+        place = np.array([bowl[0], bowl[1], grasp[2] + bowl[2] - obj0[2, 3] + 0.02])  # bread 2 cm above the bowl's floor
+        lift = grasp + [0.0, 0.0, 0.12]
+        over = place + [0.0, 0.0, 0.10]
+        keys = [(0.00, grasp + [-0.05, 0.0, 0.45]), (0.28, grasp), (0.34, grasp), (0.48, lift), (0.72, over),
+                (0.86, place), (1.00, place)]
+        hold = _pose(R, grasp)
+        poses, objects = [], []
+        for t in range(T):
+            u = t / (T - 1)
+            p = _interp_keys(keys, u)
+            H = _pose(R, p)
+            poses.append(H)
+            objects.append(H @ np.linalg.solve(hold, obj0) if u > 0.34 else obj0)
+        return poses, objects, 0.34
+
+    def _script_articulated(self, world):
+        """Pinch poses and joint positions; with ``spec.release`` the hand lets go at the target and
+        backs off, and the part moves on by physics (the oven door falls open under gravity)."""
+        spec, T = self.spec, self.frames
+        art, link = spec.object, spec.joint
+        q0 = np.asarray(world.joint_positions(art)).copy()
+        j = list(world.joint_names(art)).index(link)
+        import d2f.sim
+
+        handle = np.r_[handle_position(spec, d2f.sim.scene_path(self.scene)), 1.0]
+
+        def pinch(q):
+            qq = q0.copy()
+            qq[j] = q
+            world.set_joint_positions(art, qq)
+            L = np.asarray(world.link_pose(art, link))
+            return _pose(L[:3, :3] @ _frame(spec.pinch_axis, spec.approach), (L @ handle)[:3])
+
+        H0 = pinch(q0[j])
+        world.set_joint_positions(art, q0)
+        start = H0[:3, 3] + 0.30 * H0[:3, 2] + [0.0, 0.0, 0.25]  # back along the approach, and above
+        t_grasp = 0.30
+        t_pull_end = 0.62 if spec.release else 0.85
+        state = {"released": None}
+
+        def frame(t):
+            u = t / (T - 1)
+            if u <= t_grasp:
+                s = _smooth(u / t_grasp)
+                H = H0.copy()
+                H[:3, 3] = (1 - s) * start + s * H0[:3, 3]
+                return H, q0[j], True
+            if u <= t_pull_end or not spec.release:
+                s = _smooth((u - t_grasp - 0.04) / (t_pull_end - t_grasp - 0.04))
+                q = q0[j] + s * (spec.target - q0[j])
+                return pinch(q), q, True
+            # released: the hand backs off along its approach and up; the part moves by physics
+            if state["released"] is None:
+                state["released"] = pinch(spec.target)
+                qq = q0.copy()
+                qq[j] = spec.target
+                world.set_joint_positions(art, qq)
+            Hr = state["released"].copy()
+            s = _smooth((u - t_pull_end) / 0.2)
+            Hr[:3, 3] = Hr[:3, 3] + s * (0.15 * Hr[:3, 2] + [0.0, 0.0, 0.10])
+            return Hr, None, False
+
+        return frame, t_grasp
+
+    # --- the video --------------------------------------------------------------------------------
+    def generate(self, instruction: str, rgb0: np.ndarray | None = None, goal: np.ndarray | None = None) -> Video:
+        original, world = self._world()
+        cam = world.camera(self.camera)
+        spec = self.spec
+        frames, depths, thumb = [], [], np.full((self.frames, 3), np.nan)
+        steps_per_frame = max(1, int(round(1.0 / (self.fps * world.timestep))))
+        if spec.kind == "rigid":
+            poses, objects, t_grasp = self._script_rigid(world)
+            script = lambda t: (poses[t], objects[t], True)  # noqa: E731
+        else:
+            script, t_grasp = self._script_articulated(world)
+            q_art = np.asarray(world.joint_positions(spec.object)).copy()
+            j = list(world.joint_names(spec.object)).index(spec.joint)
+        for t in range(self.frames):
+            H, obj, _holding = script(t)
+            world.set_body_pose("hand", _pose(np.eye(3), _AWAY) if t == 0 else H)
+            if t > 0:  # the hand is in view from frame 1 on
+                thumb[t] = H[:3, 3]
+            if spec.kind == "rigid":
+                world.set_body_pose(spec.object, obj)
+            elif obj is not None:
+                q_art[j] = obj
+                world.set_joint_positions(spec.object, q_art)
+            view = world.render(cam)
+            frames.append(view.rgb.copy())
+            depths.append(view.depth.copy())
+            if obj is None:  # the part moves on by itself until the next frame
+                world.step(steps_per_frame)
+        frames = np.stack(frames)
+        prov = {"generator": "sim", "scene": str(self.scene), "seed": self.seed, "task": spec.name,
+                "frames": self.frames, "fps": self.fps, "camera": self.camera, "grasp_fraction": t_grasp,
+                "hand": "scripted skin-coloured compound body moved kinematically; the robot hidden",
+                "thumb": "the hand's pinch point (robot frame); NaN in frame 0, before the hand enters"}
+        if spec.kind == "articulated":
+            prov["final_joint_position"] = float(np.asarray(world.joint_positions(spec.object))[j])
+        if rgb0 is not None:
+            r0 = np.asarray(rgb0)
+            prov["first_frame_max_diff_to_I0"] = int(np.abs(frames[0].astype(int) - r0.astype(int)).max()) \
+                if r0.shape == frames[0].shape else None
+        prov["depth"] = "the simulator's depth of each dreamed frame (stands in for the video-depth estimator)"
+        return DreamVideo(frames=frames, fps=self.fps, prompt=instruction or prompt_for(spec.name), provenance=prov,
+                          thumb=thumb, depth=np.stack(depths))
+
+
+def _interp_keys(keys, u: float) -> np.ndarray:
+    """Piecewise minimum-jerk interpolation through (time, position) keys."""
+    for (t0, p0), (t1, p1) in zip(keys[:-1], keys[1:]):
+        if u <= t1:
+            s = _smooth((u - t0) / (t1 - t0)) if t1 > t0 else 1.0
+            return (1 - s) * np.asarray(p0, dtype=float) + s * np.asarray(p1, dtype=float)
+    return np.asarray(keys[-1][1], dtype=float)

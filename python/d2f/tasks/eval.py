@@ -1,0 +1,53 @@
+"""``d2f eval``: N randomised trials per task and a table in the shape of the paper's (issue 6)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from d2f.tasks.run import RunOptions, _write_atomic, run_task
+from d2f.tasks.specs import task_spec
+
+__all__ = ["evaluate_tasks", "format_table"]
+
+
+def format_table(rows: list[dict], command: str = "") -> str:
+    """Markdown: task | successes | mean metric | failures by stage."""
+    lines = ["| task | success | metric (mean) | failures |", "|---|---|---|---|"]
+    for r in rows:
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items())) or "—"
+        lines.append(f"| {r['title']} | {r['successes']}/{r['trials']} | {r['metric_mean']:.1f} {r['metric_name']} | {fails} |")
+    if command:
+        lines += ["", f"`{command}`"]
+    return "\n".join(lines) + "\n"
+
+
+def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | None = None, progress: bool = True) -> str:
+    """Runs ``trials`` trials of each task (trial k: seed ``seed + k``), writes ``out/<task>/trials/<k>/
+    summary.json`` (``out/trials/<k>`` for a single task) and ``out/table.md``; returns the table."""
+    out = Path(out)
+    tasks = [tasks] if isinstance(tasks, str) else list(tasks)
+    rows = []
+    for task in tasks:
+        spec = task_spec(task)
+        base = out if len(tasks) == 1 else out / task
+        ok, metrics, failures, t0 = 0, [], {}, time.perf_counter()
+        for k in range(trials):
+            s = run_task(task, seed + k, base / "trials" / str(k), options)
+            ok += bool(s["success"])
+            if s["metric"] is not None:
+                metrics.append(float(s["metric"]))
+            if not s["success"]:
+                failures[s["stage"] or "?"] = failures.get(s["stage"] or "?", 0) + 1
+            if progress:
+                print(f"[{spec.title}] trial {k + 1}/{trials} (seed {seed + k}): {'success' if s['success'] else 'failure'} "
+                      f"{s['metric']} — {ok}/{k + 1} so far, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+        rows.append({"task": task, "title": spec.title, "trials": trials, "successes": ok,
+                     "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": s["metric_name"], "failures": failures})
+    command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed} --out {out}"
+    table = format_table(rows, command)
+    _write_atomic(out / "table.md", table.encode())
+    _write_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
+    return table

@@ -1,0 +1,81 @@
+"""Robot motions in the Bullet world for a run: joint moves, straight TCP lines by IK, the plan, all
+stepped here so that a rollout video can be rendered on the way (the same motor targets as
+``World.follow_trajectory``: q(τ) and q̇(τ) of the planner's sampler every physics step)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from d2f import _core
+
+__all__ = ["Driver", "IkFailure"]
+
+
+class IkFailure(Exception):
+    """A TCP pose the robot cannot reach (an expected outcome: it becomes the run's failure reason)."""
+
+
+class Driver:
+    """Moves the simulated Franka and records frames from ``camera`` every ``1 / fps`` s (``fps`` 0: none)."""
+
+    def __init__(self, world, robot, camera=None, fps: float = 10.0):
+        self.world, self.robot, self.camera, self.fps = world, robot, camera, float(fps)
+        self.frames: list[np.ndarray] = []
+        self._every = max(1, int(round(1.0 / (fps * world.timestep)))) if fps > 0 else 0
+        self._n = 0
+        self.max_tracking_error = 0.0
+
+    def record(self) -> None:
+        if self.camera is not None and self._every:
+            self.frames.append(self.world.render(self.camera).rgb.copy())
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self.world.step(1)
+            self._n += 1
+            if self._every and self._n % self._every == 0:
+                self.record()
+
+    def follow(self, trajectory, settle: float = 0.25) -> None:
+        """Follows a JointTrajectory from now (τ = 0) and holds its end for ``settle`` s."""
+        w, dt = self.world, self.world.timestep
+        t_end = float(trajectory.times[-1]) + settle
+        n = int(np.ceil(t_end / dt - 1e-9))
+        for s in range(n):
+            q, qd, _ = trajectory.sample(np.array([(s + 1) * dt]))
+            w.set_robot_targets(q[0], qd[0])
+            self.step(1)
+            self.max_tracking_error = max(self.max_tracking_error, float(np.abs(q[0] - w.robot_q).max()))
+            if not np.isfinite(w.robot_q).all():
+                raise FloatingPointError("the simulation became unstable")
+        q, _, _ = trajectory.sample(np.array([t_end]))
+        w.set_robot_targets(q[0], np.zeros(7))
+
+    def move_joints(self, q_goal, speed: float = 0.8, min_time: float = 0.6) -> None:
+        """A rest-to-rest joint move at about ``speed`` rad/s on the largest joint."""
+        q0 = np.asarray(self.world.robot_q)
+        T = max(min_time, float(np.abs(np.asarray(q_goal) - q0).max()) / speed)
+        self.follow(_core.JointTrajectory(np.array([0.0, T]), np.stack([q0, q_goal])))
+
+    def ik(self, pose, seed) -> np.ndarray:
+        r = self.robot.ik(np.asarray(pose, dtype=np.float64), np.asarray(seed, dtype=np.float64))
+        if not r.success:
+            raise IkFailure(f"no IK solution for the TCP at {np.round(np.asarray(pose)[:3, 3], 3).tolist()}")
+        return np.asarray(r.q)
+
+    def line(self, pose_from, pose_to, q_seed, steps: int = 8, duration: float = 1.0) -> np.ndarray:
+        """A straight TCP line (orientation of ``pose_to``) by IK; returns the last configuration."""
+        qs, q = [np.asarray(self.world.robot_q)], np.asarray(q_seed)
+        for s in np.linspace(0.0, 1.0, steps)[1:]:
+            T = np.array(pose_to, dtype=np.float64)
+            T[:3, 3] = (1 - s) * np.asarray(pose_from)[:3, 3] + s * np.asarray(pose_to)[:3, 3]
+            q = self.ik(T, q)
+            qs.append(q)
+        qs = np.stack(qs)
+        if np.abs(np.diff(qs, axis=0)).max() > 0.6:
+            raise IkFailure("the IK solutions along a straight TCP line jump (a configuration flip)")
+        self.follow(_core.JointTrajectory(np.linspace(0.0, duration, len(qs)), qs))
+        return q
+
+    def tcp(self) -> np.ndarray:
+        return np.asarray(self.world.robot_link_pose("panda_grasptarget"))

@@ -1,0 +1,81 @@
+"""The tasks that run end to end (paper, Experiments "Tasks" and appendix "In-the-Wild Tasks"): which
+scene, which object, what the dreamer's hand does, and the settings of the stages that differ per task.
+
+Geometry the dreamer needs (where a handle is, how wide it is) is read from the shipped scene files'
+authoring, as a video model "knows" where a handle is; the pipeline after the video never sees it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["TASKS", "TaskSpec", "task_spec"]
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task. ``object``: the body or articulation the instruction is about (its segmentation labels
+    give the 'given mask' on I0); ``kind``: ``"rigid"`` (a free body, grasped and carried) or
+    ``"articulated"`` (a movable part, grasped at its handle and moved about its joint)."""
+
+    name: str
+    title: str               # as in the paper's table
+    scene: str
+    object: str
+    kind: str
+    joint: str = ""                      # articulated: the moved link (= its joint's name)
+    handle: tuple | None = None          # articulated: the handle's centre in the link frame [m] (None: from the scene)
+    handle_width: float = 0.0            # [m] across the pinch
+    pinch_axis: tuple = (0.0, 0.0, 1.0)  # articulated: the pinch's closing axis in the link frame
+    approach: tuple = (0.0, 0.0, -1.0)   # articulated: the hand's approach in the link frame
+    target: float = 0.0                  # articulated: the joint position the hand moves it to [rad or m]
+    solid_below_surface: bool = True     # grasp candidates: the object is solid below its seen surface
+    hand_width: float = 0.05             # rigid: [m] across the pinch
+    release: bool = False                # articulated: the hand lets go at `target` and the part moves on by physics
+
+
+TASKS: dict[str, TaskSpec] = {
+    # bread: a 9 x 5 x 3.5 cm box with a half-cylinder crust, pinched across its 5 cm (scenes/bread_in_bowl.yaml)
+    "bread_in_bowl": TaskSpec("bread_in_bowl", "Bread in Bowl", "bread_in_bowl", "bread", "rigid", hand_width=0.05),
+    # the door's handle bar (2 x 22 x 1.5 cm, the door's outermost shape), pinched across its
+    # 1.5 cm from the front; pulled down to 30 deg and let go: gravity opens it the rest of the way
+    # (success: >= 60 deg; a gripper holding the handle beyond ~35 deg would meet the table)
+    "open_oven": TaskSpec("open_oven", "Open Oven", "open_oven", "oven", "articulated", joint="door",
+                          handle_width=0.015, pinch_axis=(0.0, 0.0, 1.0),
+                          approach=(1.0, 0.0, 0.0), target=np.radians(30.0), release=True,
+                          solid_below_surface=False),
+    # the drawer's handle bar (2 x 12 x 2 cm, the drawer's outermost shape), pinched across its
+    # 2 cm from above; pulled all the way out (0.25 m travel; success: >= 90 %)
+    "open_drawer": TaskSpec("open_drawer", "Open Drawer", "open_drawer", "cabinet", "articulated", joint="drawer",
+                            handle_width=0.02, pinch_axis=(1.0, 0.0, 0.0),
+                            approach=(0.0, 0.0, -1.0), target=0.245, solid_below_surface=False),
+}
+
+
+def task_spec(name: str) -> TaskSpec:
+    """The spec of a task name; ValueError listing the known tasks otherwise."""
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}; known tasks: {', '.join(TASKS)}")
+    return TASKS[name]
+
+
+def handle_position(spec: TaskSpec, scene_file) -> np.ndarray:
+    """The handle's centre in the moved link's frame [m]: ``spec.handle``, or the centre of the link's
+    outermost shape (smallest x: the shipped oven and cabinet are authored facing -x) in the scene."""
+    if spec.handle is not None:
+        return np.asarray(spec.handle, dtype=float)
+    import yaml  # PyYAML (a dependency of transformers)
+    from pathlib import Path
+
+    scene = yaml.safe_load(Path(scene_file).read_text())
+    for art in scene.get("articulations", []):
+        if art.get("name") != spec.object:
+            continue
+        for link in art.get("links", []):
+            if link.get("name") == spec.joint:
+                xyz = [np.asarray(sh.get("pose", {}).get("xyz", [0, 0, 0]), dtype=float) for sh in link.get("shapes", [])]
+                if xyz:
+                    return min(xyz, key=lambda p: p[0])
+    raise ValueError(f"no link {spec.joint!r} of {spec.object!r} with shapes in {scene_file}")
