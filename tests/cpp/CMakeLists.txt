@@ -24,7 +24,7 @@ target_compile_definitions(test_sim PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/
 # The sim allocation test also hooks Bullet's aligned allocator, so it sees Bullet's headers.
 d2f_add_test(test_sim_alloc sim/test_no_alloc.cpp)
 target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes" BT_USE_DOUBLE_PRECISION)
-target_include_directories(test_sim_alloc SYSTEM PRIVATE /usr/include/bullet)
+target_include_directories(test_sim_alloc SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 # Control: the C face (its binary counts allocations), and an out-of-tree consumer of the installed package.
 d2f_add_test(test_control control/test_control.cpp)
 d2f_add_test(test_cloud cloud/test_cloud.cpp)

@@ -2,11 +2,14 @@
 find_library(D2F_BULLET_DYNAMICS NAMES BulletDynamics-float64)
 find_library(D2F_BULLET_COLLISION NAMES BulletCollision-float64)
 find_library(D2F_BULLET_LINEARMATH NAMES LinearMath-float64)
-d2f_require(D2F_BULLET_DYNAMICS "Bullet (double precision)" libbullet-dev)
+d2f_require(D2F_BULLET_DYNAMICS "Bullet dynamics (double precision)" libbullet-dev)
+d2f_require(D2F_BULLET_COLLISION "Bullet collision (double precision)" libbullet-dev)
+d2f_require(D2F_BULLET_LINEARMATH "Bullet LinearMath (double precision)" libbullet-dev)
 
 target_sources(d2f_core PRIVATE scene.cpp geometry.cpp render.cpp world.cpp)
 
-target_include_directories(d2f_core SYSTEM PRIVATE /usr/include/bullet)
+# Only the sim sources include Bullet; world.cpp defines BT_USE_DOUBLE_PRECISION before its headers.
+target_include_directories(d2f_core SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 target_link_libraries(d2f_core PRIVATE ${D2F_BULLET_DYNAMICS} ${D2F_BULLET_COLLISION} ${D2F_BULLET_LINEARMATH}
   yaml-cpp d2f_kdl)
 
