@@ -31,7 +31,7 @@ articulations:
         material: {friction: 0.5, pattern: noise, color: [0.8, 0.78, 0.7], color2: [0.55, 0.5, 0.4], texture_scale: 0.01}
       - name: handle   # lever on the door's -x face pointing +y; pressing it down (positive about -x) releases the latch
         parent: hinge
-        joint: {type: revolute, axis: [-1, 0, 0], origin: {xyz: [-0.03, -0.25, 0.2]}, lower: 0.0, upper: 0.8, damping: 0.01, spring_stiffness: 0.6}
+        joint: {type: revolute, axis: [-1, 0, 0], origin: {xyz: [-0.03, -0.25, 0.2]}, lower: 0.0, upper: 0.8, damping: 0.01, spring_stiffness: 0.6, spring_rest: -0.2}   # preloaded shut
         mass: 0.1
         shapes:
           - {type: cylinder, radius: 0.008, length: 0.03, pose: {xyz: [0.015, 0, 0], rpy: [0, 1.5707963, 0]}}

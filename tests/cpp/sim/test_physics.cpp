@@ -36,6 +36,28 @@ TEST(SimPhysics, ObjectsAtRestStayAtRestForTenSeconds) {
   }
 }
 
+TEST(SimPhysics, EverySampledSceneStartsAtRest) {
+  // Random placements must not start in contact overlap, and joints must not sag on their own.
+  for (const char* name : {"push_t", "bread_in_bowl", "open_oven", "open_drawer", "open_door"}) {
+    for (std::uint64_t seed = 0; seed < 8; ++seed) {
+      World w = load_world(name, seed);
+      std::vector<Pose> p0;
+      for (const auto& b : w.body_names()) p0.push_back(w.body_pose(b));
+      std::vector<Eigen::VectorXd> j0;
+      for (const auto& a : w.articulation_names()) j0.push_back(w.joint_positions(a));
+      const Eigen::VectorXd q0 = w.has_robot() ? w.robot_q() : Eigen::VectorXd();
+      w.step(240);
+      const auto bodies = w.body_names();
+      for (std::size_t i = 0; i < bodies.size(); ++i)
+        EXPECT_LT((position(w.body_pose(bodies[i])) - position(p0[i])).norm(), 1e-3) << name << " seed " << seed << " " << bodies[i];
+      const auto arts = w.articulation_names();
+      for (std::size_t i = 0; i < arts.size(); ++i)
+        EXPECT_LT((w.joint_positions(arts[i]) - j0[i]).cwiseAbs().maxCoeff(), 1e-3) << name << " seed " << seed << " " << arts[i];
+      if (w.has_robot()) EXPECT_LT((w.robot_q() - q0).cwiseAbs().maxCoeff(), 1e-3) << name << " seed " << seed;
+    }
+  }
+}
+
 TEST(SimPhysics, PushMovesTheTBlockAlongThePushByAboutTheDistance) {
   for (const double yaw : {0.0, 0.7, -2.0}) {
     World w = load_world("push_t", 0);
