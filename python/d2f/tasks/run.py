@@ -161,6 +161,28 @@ def _candidates(world, spec: TaskSpec, view, cam, mask, seed: int):
     return obj, grasps
 
 
+def plan_flow(robot, q0, points, visible, steps: int, joint_plan: dict, **options):
+    """``d2f.plan.plan_rigid_grasp``; where only its resampling IK fails (a branch jump) while the
+    optimisation converged, the plan is timed through the optimiser's own configurations instead
+    (continuous by construction; each step within ``joint_plan['velocity_scale']`` of the limits)."""
+    from d2f import plan as d2fplan
+
+    p = d2fplan.plan_rigid_grasp(robot, q0, points, visible, steps=steps, joint_plan=joint_plan, **options)
+    if p.status != "ik_failed":
+        return p
+    qs = np.vstack([np.asarray(q0)[None], np.asarray(p.optimisation["q"])])
+    dq = np.abs(np.diff(qs, axis=0))
+    if dq.max() > 0.35 or not robot.within_limits(qs[-1]):
+        return p
+    vmax = np.asarray(robot.velocity_limits) * joint_plan.get("velocity_scale", 0.5)
+    dt = np.maximum((dq / vmax).max(axis=1) * 1.5, 0.04)
+    times = np.r_[0.0, np.cumsum(dt)]
+    tcp = np.stack([robot.fk(q) for q in qs])
+    meta = dict(p.metadata, joint_plan="the optimiser's configurations (the resampled IK jumped: " + p.message + ")")
+    return d2fplan.Plan(times=times, waypoints=qs, tcp_poses=tcp, joint_names=list(robot.joint_names), status="ok",
+                        message="", optimisation=p.optimisation, metadata=meta)
+
+
 def _flip(T: np.ndarray) -> np.ndarray:
     """The same parallel-jaw grasp turned 180° about its approach (fingers swapped)."""
     return T @ np.diag([-1.0, -1.0, 1.0, 1.0])
@@ -281,7 +303,12 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         summary["flow_window"] = {"frames": [int(t0), int(t1)], "of": int(flow.num_frames)}
         points = (points - T_base[:3, 3]) @ T_base[:3, :3]  # robot base frame (the shipped scenes: identity)
 
+        kw = {} if opts.max_evaluations is None else {"max_evaluations": opts.max_evaluations}
+        jp = {"velocity_scale": opts.speed, "acceleration_scale": opts.speed}
+
         with stage("approach"):
+            # the two ways to hold the chosen grasp (fingers swapped): the one whose flow-following plan
+            # from the grasp works (kinematically, before moving), then the nearer pre-grasp
             q_home = np.asarray(world.robot_q)
             best = None
             for cand in (G, _flip(G)):
@@ -292,8 +319,12 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                     q_g = driver.ik(cand, q_pre)
                 except IkFailure:
                     continue
-                margin = np.minimum(q_g - np.asarray(robot.lower), np.asarray(robot.upper) - q_g).min()
-                cost = np.abs(q_pre - q_home).sum() - 2.0 * min(margin, 0.5)
+                try:
+                    trial = plan_flow(robot, q_g, points, visible, opts.steps, jp, **kw)
+                    plan_ok, err = trial.success, float(np.nanmean(trial.optimisation["mean_point_error"]))
+                except ValueError:
+                    plan_ok, err = False, np.inf
+                cost = (0.0 if plan_ok else 100.0) + err + 0.01 * float(np.abs(q_pre - q_home).sum())
                 if best is None or cost < best[0]:
                     best = (cost, cand, pre, q_pre)
             if best is None:
@@ -312,10 +343,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
 
         with stage("plan"):
             q0 = np.asarray(world.robot_q)
-            kw = {} if opts.max_evaluations is None else {"max_evaluations": opts.max_evaluations}
             try:
-                p = d2fplan.plan_rigid_grasp(robot, q0, points, visible, steps=opts.steps,
-                                             joint_plan={"velocity_scale": opts.speed, "acceleration_scale": opts.speed}, **kw)
+                p = plan_flow(robot, q0, points, visible, opts.steps, jp, **kw)
             except ValueError as e:
                 raise _Failure("plan", str(e)) from None
             summary["plan"] = {"status": p.status, "message": p.message, "waypoints": int(len(p.times)),
