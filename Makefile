@@ -49,6 +49,8 @@ bench: build
 	$(PY) bench/kinematics.py --build-dir $(BUILD)
 	$(PY) bench/trajopt.py
 	$(BUILD)/bench/bench_control
+	$(PY) bench/sim.py
+	$(PY) bench/flow.py
 
 clean:
 	rm -rf $(BUILD)
