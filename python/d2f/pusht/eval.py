@@ -1,0 +1,94 @@
+"""Push-T episodes and the dynamics ablation (paper Sec. IV, Table "Dynamics model ablation": 10
+initial states x 10 seeds).
+
+Observation and flow modes are named in every result:
+
+* ``observation="sim-state"`` (privileged): the T's particles are observed once from the four rendered
+  cameras, then after each push moved by the T's simulator pose — standing in for the paper's online
+  CoTracker3 tracking lifted with depth.
+* ``flow="scripted-sim-state"`` (privileged): the 3D object flow is the T's particles carried along a
+  straight-line pose interpolation from the initial to the goal pose (translation and shortest yaw
+  together), standing in for flow extracted from a dreamed video.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from d2f.pusht.dynamics import DynamicsModel
+from d2f.pusht.particles import observe_particles
+from d2f.pusht.planner import LOOKAHEAD, plan_push
+from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
+
+__all__ = ["INITIAL_STATES", "ablation_table", "run_episode", "scripted_flow"]
+
+INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
+OBSERVATION = "sim-state"
+FLOW = "scripted-sim-state"
+
+
+def _transform(T, pts) -> np.ndarray:
+    return pts @ T[:3, :3].T + T[:3, 3]
+
+
+def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Flow (frames, n, 3) and visibility of body-frame points moved from pose ``start`` to ``goal``
+    ((x, y, yaw) each), linearly in x, y and the shortest yaw difference."""
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    dyaw = wrap_angle(goal[2] - start[2])
+    pts = []
+    for s in np.linspace(0.0, 1.0, frames):
+        p = start + s * np.array([goal[0] - start[0], goal[1] - start[1], dyaw])
+        pts.append(_transform(pose_from_2d(p), body_points))
+    pts = np.asarray(pts)
+    return pts, np.ones(pts.shape[:2], dtype=bool)
+
+
+def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
+                max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60) -> dict:
+    """One Push-T trial (observation ``sim-state``, flow ``scripted-sim-state``; see the module doc)."""
+    import d2f.sim
+
+    shape = TShape.from_scene(scene)
+    world = d2f.sim.World.from_scene(scene, seed=initial_state)
+    T0 = np.asarray(world.body_pose("tblock"))
+    obs = observe_particles(world, shape, seed=seed)
+    body = _transform(np.linalg.inv(T0), obs.xyz[obs.object])  # the T's particles in the block frame
+    body[:, 2] = np.clip(body[:, 2], 0.0, None)
+    goal_T = np.asarray(pose_from_2d(shape.goal))
+    flow, vis = scripted_flow(body, pose2d(T0), shape.goal, frames)
+    if hasattr(model, "track"):
+        model.track(body)
+    rng = np.random.default_rng([initial_state, seed])
+    pushes, plan_s = 0, 0.0
+    res = world.success()
+    while not res.success and pushes < max_pushes:
+        T = np.asarray(world.body_pose("tblock"))
+        xyz = _transform(T, body)  # privileged tracking (sim-state)
+        t = time.perf_counter()
+        step = plan_push(model, xyz, flow, vis, shape, body_points=body, r=r, lookahead=lookahead,
+                         seed=int(rng.integers(2 ** 31)))
+        plan_s += time.perf_counter() - t
+        step.push.execute(world)
+        pushes += 1
+        res = world.success()
+    del goal_T
+    return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
+            "position_error": float(res.value), "angle_error": float(res.value2),
+            "plan_s_per_push": plan_s / max(pushes, 1), "observation": OBSERVATION, "flow": FLOW}
+
+
+def ablation_table(results: dict[str, list[dict]]) -> str:
+    """A markdown table: one row per dynamics model over its trials."""
+    lines = [f"Push-T dynamics ablation (observation: {OBSERVATION}, privileged; flow: {FLOW}, privileged)",
+             "", "| dynamics | success | mean pushes | median pos err [cm] | median angle err [deg] | plan s/push |",
+             "|---|---|---|---|---|---|"]
+    for name, rs in results.items():
+        ok = sum(r["success"] for r in rs)
+        lines.append(f"| {name} | {ok}/{len(rs)} | {np.mean([r['pushes'] for r in rs]):.1f} | "
+                     f"{100 * np.median([r['position_error'] for r in rs]):.1f} | "
+                     f"{np.degrees(np.median([r['angle_error'] for r in rs])):.1f} | "
+                     f"{np.mean([r['plan_s_per_push'] for r in rs]):.3f} |")
+    return "\n".join(lines)
