@@ -195,8 +195,10 @@ class SimDreamer:
         H0 = pinch(q0[j])
         world.set_joint_positions(art, q0)
         start = H0[:3, 3] + 0.30 * H0[:3, 2] + [0.0, 0.0, 0.25]  # back along the approach, and above
-        t_grasp = 0.30
-        t_pull_end = 0.62 if spec.release else 0.85
+        # a slow pull: the part's texture must not move by half its period between frames (LK would
+        # lock onto the wrong square of the oven door's checker)
+        t_grasp = 0.25
+        t_pull_end = 0.80 if spec.release else 0.85
         state = {"released": None}
 
         def frame(t):
@@ -217,7 +219,7 @@ class SimDreamer:
                 qq[j] = spec.target
                 world.set_joint_positions(art, qq)
             Hr = state["released"].copy()
-            s = _smooth((u - t_pull_end) / 0.2)
+            s = _smooth((u - t_pull_end) / (1.0 - t_pull_end))
             Hr[:3, 3] = Hr[:3, 3] + s * (0.15 * Hr[:3, 2] + [0.0, 0.0, 0.10])
             return Hr, None, False
 

@@ -94,13 +94,22 @@ def hand_contact_frame(flow_points, flow_visible, thumb, radius: float = 0.05) -
     return None
 
 
-def grasp_window(flow_points, flow_visible, thumb, t_grasp: int, near: float = np.inf, leave: float = 0.03):
-    """Frames while the hand holds the object: from its grasp frame until it leaves the points that
-    were within ``near`` of it (default: all; their median distance to the thumb grows by more than
-    ``leave`` m), or they are
-    no longer tracked. The
-    rigid-grasp model holds only while the hand holds (paper Sec. III-C). Returns (start, end), end
-    exclusive."""
+def _rigid_residual(a: np.ndarray, b: np.ndarray) -> float:
+    """Median distance [m] left after the best rigid motion of points ``a`` (n, 3) onto ``b``."""
+    ca, cb = a - a.mean(axis=0), b - b.mean(axis=0)
+    U, _, Vt = np.linalg.svd(ca.T @ cb)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return float(np.median(np.linalg.norm(cb - ca @ R.T, axis=1)))
+
+
+def grasp_window(flow_points, flow_visible, thumb, t_grasp: int, near: float = np.inf, leave: float = 0.03,
+                 rigid_tol: float = 0.008):
+    """Frames while the hand holds the object: from its grasp frame until the hand leaves the points
+    that were within ``near`` of it (default: all; their median distance to the thumb grows by more
+    than ``leave`` m), or those points no longer move as one rigid body (median residual of the best
+    rigid fit to the grasp frame above ``rigid_tol`` m; fewer than 3 tracked). The rigid-grasp model
+    holds only while the hand holds a rigid part (paper Sec. III-C). Returns (start, end), end exclusive."""
     T = flow_points.shape[0]
     if thumb is None or t_grasp is None or not np.isfinite(thumb[t_grasp]).all():
         return 0, T
@@ -110,11 +119,11 @@ def grasp_window(flow_points, flow_visible, thumb, t_grasp: int, near: float = n
         return t_grasp, T
     ref = np.linalg.norm(flow_points[t_grasp] - thumb[t_grasp], axis=1)
     for t in range(t_grasp + 1, T):
+        v = sel & flow_visible[t]
+        if v.sum() < 3 or _rigid_residual(flow_points[t_grasp, v], flow_points[t, v]) > rigid_tol:
+            return t_grasp, t
         if not np.isfinite(thumb[t]).all():
             continue
-        v = sel & flow_visible[t]
-        if v.sum() < 3:  # the held points are lost: nothing to follow beyond
-            return t_grasp, t
         grow = np.linalg.norm(flow_points[t, v] - thumb[t], axis=1) - ref[v]
         if float(np.median(grow)) > leave:
             return t_grasp, t
@@ -308,14 +317,26 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
 
         with stage("approach"):
             # the two ways to hold the chosen grasp (fingers swapped): the one whose flow-following plan
-            # from the grasp works (kinematically, before moving), then the nearer pre-grasp
+            # from the grasp works (kinematically, before moving), then the nearer pre-grasp. If neither
+            # does, the next grasps the thumb also picks (within 2 cm of it at that frame, nearest first).
             q_home = np.asarray(world.robot_q)
+            alternatives = [choice.index]
+            if choice.reason == "thumb":
+                d = np.linalg.norm(centers - flow.thumb[choice.timestep], axis=1)
+                alternatives += [int(i) for i in np.argsort(d) if d[i] <= 0.02 and i != choice.index][:4]
             best = None
-            for cand in (G, _flip(G)):
+            # IK seeds: the start, and a few arm postures with the wrist and elbow elsewhere in their
+            # range (the 7th degree of freedom decides how far the wrist can turn with the part)
+            seeds = [q_home] + [q_home + np.asarray(d) for d in
+                                ([0, 0, 0, 0.4, 0, -0.8, 0], [0, 0, 0.6, 0, -0.6, -0.5, 0], [0, 0, -0.6, 0, 0.6, -0.5, 0])]
+            poses = {i: np.linalg.solve(T_base, np.asarray(grasps[i].pose)) for i in alternatives}
+            for gi, cand, seed_q in [(i, c, q) for i in alternatives for q in seeds for c in (poses[i], _flip(poses[i]))]:
+                if best is not None and best[0] < 1.0 and gi != best[4]:
+                    break  # a working plan for an earlier grasp
                 pre = cand.copy()
                 pre[:3, 3] -= 0.10 * cand[:3, 2]
                 try:
-                    q_pre = driver.ik(pre, q_home)
+                    q_pre = driver.ik(pre, seed_q)
                     q_g = driver.ik(cand, q_pre)
                 except IkFailure:
                     continue
@@ -326,10 +347,16 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                     plan_ok, err = False, np.inf
                 cost = (0.0 if plan_ok else 100.0) + err + 0.01 * float(np.abs(q_pre - q_home).sum())
                 if best is None or cost < best[0]:
-                    best = (cost, cand, pre, q_pre)
+                    best = (cost, cand, pre, q_pre, gi)
+                if plan_ok and err < 0.01:
+                    break
             if best is None:
                 raise _Failure("approach", "the chosen grasp is unreachable (no IK solution for it or its pre-grasp)")
-            _, G, pre, q_pre = best
+            _, G, pre, q_pre, gi = best
+            if gi != choice.index:
+                width = float(grasps[gi].width)
+                summary["grasp"].update(index=gi, pose=G.round(5).tolist(), width_m=round(width, 4),
+                                        note="the thumb's nearest grasp had no working plan; the next nearest within 2 cm")
             world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
             driver.move_joints(q_pre)
             q_grasp = driver.line(pre, G, q_pre, steps=6, duration=1.0)
@@ -365,13 +392,22 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                                     "slip_m": round(slip, 4), "gripper_width_m": round(float(world.gripper_width), 4)}
             lost_grasp = slip > 0.03 or world.gripper_width < 0.004
             world.gripper_open(0.08, 0.4)
+            # retreat: back out along the approach, then up (clear of a door that falls open); a
+            # step the IK cannot do straight is skipped
             back = driver.tcp()
-            away = back.copy()
-            away[:3, 3] += -0.08 * back[:3, 2] + np.array([0.0, 0.0, 0.04])
-            try:
-                driver.line(back, away, np.asarray(world.robot_q), steps=4, duration=0.8)
-            except IkFailure:
-                pass  # the retreat is a courtesy; the judged state is the object's
+            done = []
+            for offset in (-0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06]), -0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06])):
+                away = driver.tcp()
+                away[:3, 3] += offset
+                try:
+                    driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
+                    done.append(True)
+                except IkFailure:
+                    done.append(False)
+            if not any(done):  # no straight way out: lift the arm back with the shoulder
+                q_now = np.asarray(world.robot_q)
+                driver.move_joints(np.clip(q_now + [0.0, -0.35, 0.0, 0.0, 0.0, 0.0, 0.0], robot.lower, robot.upper))
+            summary.setdefault("execution", {})["retreat_steps_done"] = int(sum(done))
             driver.step(int(1.0 / world.timestep))
             if lost_grasp:
                 summary["execution"]["lost_grasp"] = True
