@@ -391,7 +391,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                                     "tcp_error_m": round(float(np.linalg.norm(tcp_end[:3, 3] - (T_base @ p.tcp_poses[-1])[:3, 3])), 4),
                                     "slip_m": round(slip, 4), "gripper_width_m": round(float(world.gripper_width), 4)}
             lost_grasp = slip > 0.03 or world.gripper_width < 0.004
-            world.gripper_open(0.08, 0.4)
+            world.gripper_open(min(0.08, width), 0.4)  # no wider than it came in: a finger behind a handle would push the part back
             # retreat: back out along the approach, then up (clear of a door that falls open); a
             # step the IK cannot do straight is skipped
             back = driver.tcp()
