@@ -204,7 +204,7 @@ class PoseModel(DynamicsModel):
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
-                total += float(loss) * len(idx)
+                total += loss.item() * len(idx)
             sched.step()
             losses.append(total / len(X))
             if log and (epoch % 50 == 0 or epoch == epochs - 1):

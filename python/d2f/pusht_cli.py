@@ -1,0 +1,137 @@
+"""``d2f pusht``: the simulated Push-T domain (issue 7) — collect transitions, train a dynamics model,
+evaluate the dynamics ablation. Kept apart from ``d2f eval`` (the rigid-grasp tasks)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+DEFAULT_DATA = "build/pusht/transitions.npz"
+
+
+def _checkpoint_dir() -> Path:
+    return Path(__file__).resolve().parent / "pusht" / "checkpoints"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("pusht", help="Push-T: collect random pushes, train dynamics, evaluate the ablation",
+                       description="The simulated Push-T domain (paper Sec. III-C): random-push data, dynamics models, "
+                                   "random-shooting planning on 3D object flow.")
+    ps = p.add_subparsers(dest="pusht_command", metavar="ACTION")
+    ps.required = True
+
+    c = ps.add_parser("collect", help="random-push transitions with privileged sim-state particle tracking")
+    c.add_argument("--n", type=int, default=500, help="transitions (paper: 500)")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--pushes-per-episode", type=int, default=5)
+    c.add_argument("--no-particles", action="store_true", help="poses only (enough for the pose model)")
+    c.add_argument("--out", default=DEFAULT_DATA)
+    c.set_defaults(func=collect)
+
+    t = ps.add_parser("train", help="train the pose (or particle) dynamics model on collected transitions")
+    t.add_argument("--model", choices=["pose", "particle"], required=True)
+    t.add_argument("--data", default=DEFAULT_DATA)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--epochs", type=int, default=None)
+    t.add_argument("--out", default=None, help="checkpoint path (default: the shipped checkpoint d2f/pusht/checkpoints/MODEL.pt)")
+    t.set_defaults(func=train)
+
+    e = ps.add_parser("eval", help="the dynamics ablation: 10 initial states x seeds")
+    e.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "particle"], default=["heuristic"])
+    e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
+    e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
+    e.add_argument("--max-pushes", type=int, default=30)
+    e.add_argument("--checkpoint-dir", default=None)
+    e.add_argument("--out", default=None, help="write results.json and table.md here")
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=evaluate)
+
+
+def _command() -> str:
+    return "d2f " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def collect(args) -> int:
+    from d2f.pusht.data import collect_transitions, save_transitions
+
+    if args.n < 1 or args.seed < 0:
+        raise ValueError(f"expected --n >= 1 and --seed >= 0, got {args.n}, {args.seed}")
+    data = collect_transitions(args.n, args.seed, pushes_per_episode=args.pushes_per_episode,
+                               particles=not args.no_particles, log=lambda m: print(m, file=sys.stderr))
+    save_transitions(args.out, data, {"seed": args.seed, "n": args.n, "command": _command(),
+                                      "tracking": "sim-state (privileged: particles moved by the simulator's T pose)"})
+    print(f"wrote {len(data['push'])} transitions to {args.out}")
+    return 0
+
+
+def train(args) -> int:
+    from d2f.pusht.data import load_transitions
+
+    data, meta = load_transitions(args.data)
+    out = Path(args.out) if args.out else _checkpoint_dir() / f"{args.model}.pt"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = lambda m: print(m, file=sys.stderr)  # noqa: E731
+    if args.model == "pose":
+        from d2f.pusht.dynamics import PoseModel
+
+        model = PoseModel.train_on(data["pose_before"], data["pose_after"], data["push"], seed=args.seed,
+                                   epochs=args.epochs or 300, log=log)
+    else:
+        from d2f.pusht.particle_model import ParticleModel
+
+        model = ParticleModel.train_on(data, seed=args.seed, epochs=args.epochs or 30, log=log)
+    model.meta.update({"command": _command(), "data": str(args.data), "data_meta": meta})
+    model.save(out)
+    sidecar = out.with_suffix(".json")
+    tmp = sidecar.with_name(sidecar.name + ".tmp")
+    tmp.write_text(json.dumps({**model.meta, "final_loss": model.losses[-1]}, indent=2, default=str) + "\n")
+    tmp.replace(sidecar)
+    print(f"wrote {out} (final loss {model.losses[-1]:.4f})")
+    return 0
+
+
+def load_model(name: str, checkpoint_dir=None):
+    """A dynamics model by name; learned ones from ``checkpoint_dir`` (default: the shipped checkpoints)."""
+    d = Path(checkpoint_dir) if checkpoint_dir else _checkpoint_dir()
+    if name == "heuristic":
+        from d2f.pusht.dynamics import HeuristicModel
+
+        return HeuristicModel()
+    if name == "pose":
+        from d2f.pusht.dynamics import PoseModel
+
+        return PoseModel.load(d / "pose.pt")
+    from d2f.pusht.particle_model import ParticleModel
+
+    return ParticleModel.load(d / "particle.pt")
+
+
+def evaluate(args) -> int:
+    from d2f.pusht.eval import INITIAL_STATES, ablation_table, run_episode
+
+    if args.trials < 1 or args.r < 1 or args.max_pushes < 1:
+        raise ValueError(f"expected --trials, --r, --max-pushes >= 1, got {args.trials}, {args.r}, {args.max_pushes}")
+    results = {}
+    for name in args.dynamics:
+        model = load_model(name, args.checkpoint_dir)
+        rs = []
+        for k in range(args.trials):
+            r = run_episode(model, INITIAL_STATES[k % len(INITIAL_STATES)], k // len(INITIAL_STATES), r=args.r,
+                            max_pushes=args.max_pushes)
+            rs.append(r)
+            if not args.quiet:
+                print(f"{name} trial {k}: state {r['initial_state']} seed {r['seed']} "
+                      f"{'success' if r['success'] else 'fail'} after {r['pushes']} pushes "
+                      f"({100 * r['position_error']:.1f} cm, {r['angle_error'] * 57.2958:.1f} deg)", file=sys.stderr)
+        results[name] = rs
+    table = ablation_table(results)
+    print(table)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "results.json").write_text(json.dumps({"command": _command(), "results": results}, indent=1) + "\n")
+        (out / "table.md").write_text(table + "\n")
+    return 0
