@@ -135,3 +135,38 @@ def test_cli_run_and_eval(tmp_path, capsys):
     assert rc == 0 and "| Bread in Bowl | 1/1 |" in out
     assert (tmp_path / "ev" / "table.md").is_file() and (tmp_path / "ev" / "trials" / "0" / "summary.json").is_file()
     assert main(["run", "--task", "bread_in_bowl", "--video-generator", "file", "--out", str(tmp_path / "r")]) == 2
+
+
+def test_open_drawer_end_to_end_grasps_the_handle_by_the_thumb(tmp_path):
+    from d2f.tasks.specs import handle_position, task_spec
+
+    s = run_task("open_drawer", 2, None, RunOptions(frames=32, num_points=200, steps=24, rollout_fps=0))
+    assert s["success"] is True, s["reason"]
+    assert s["grasp"]["reason"] == "thumb" and s["grasp"]["distance_m"] <= 0.02
+    world = sim.World.from_scene("open_drawer", 2)
+    spec = task_spec("open_drawer")
+    bar = np.asarray(world.link_pose("cabinet", "drawer")) @ np.r_[handle_position(spec, sim.scene_path("open_drawer")), 1.0]
+    assert np.linalg.norm(np.asarray(s["grasp"]["pose"])[:3, 3] - bar[:3]) < 0.03  # on the handle bar
+
+
+def test_without_a_thumb_the_pipeline_grasps_the_movable_part(monkeypatch):
+    from d2f.tasks import dreamer
+
+    real = dreamer.SimDreamer.generate
+
+    def no_hand_seen(self, *a, **k):
+        v = real(self, *a, **k)
+        v.thumb = None  # as if the hand detector found nothing
+        return v
+
+    monkeypatch.setattr(dreamer.SimDreamer, "generate", no_hand_seen)
+    s = run_task("open_oven", 0, None, RunOptions(frames=32, num_points=300, steps=24, rollout_fps=0))
+    assert s["grasp"]["reason"] == "movable_part" and s["grasp"]["distance_m"] <= 0.02
+    world = sim.World.from_scene("open_oven", 0)
+    world.set_visible("robot", False)
+    cam = world.camera("front")
+    view = world.render(cam)
+    pts, uv = sim.backproject(view.depth, cam, 2)
+    door = pts[view.seg[uv[:, 1], uv[:, 0]] == world.segmentation_id("oven", "door")]
+    g = np.asarray(s["grasp"]["pose"])[:3, 3]
+    assert np.linalg.norm(door - g, axis=1).min() < 0.02  # on the door, not the oven's body

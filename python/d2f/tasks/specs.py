@@ -40,11 +40,11 @@ TASKS: dict[str, TaskSpec] = {
     # bread: a 9 x 5 x 3.5 cm box with a half-cylinder crust, pinched across its 5 cm (scenes/bread_in_bowl.yaml)
     "bread_in_bowl": TaskSpec("bread_in_bowl", "Bread in Bowl", "bread_in_bowl", "bread", "rigid", hand_width=0.05),
     # the door's handle bar (2 x 22 x 1.5 cm, the door's outermost shape), pinched across its
-    # 1.5 cm from the front; pulled down to 30 deg and let go: gravity opens it the rest of the way
-    # (success: >= 60 deg; a gripper holding the handle beyond ~35 deg would meet the table)
+    # 1.5 cm from the front; pulled down to 20 deg and let go: gravity opens it the rest of the way
+    # (success: >= 60 deg; a wrist holding the handle much further runs into its joint limits)
     "open_oven": TaskSpec("open_oven", "Open Oven", "open_oven", "oven", "articulated", joint="door",
                           handle_width=0.015, pinch_axis=(0.0, 0.0, 1.0),
-                          approach=(1.0, 0.0, 0.0), target=np.radians(30.0), release=True,
+                          approach=(1.0, 0.0, 0.0), target=np.radians(20.0), release=True,
                           solid_below_surface=False),
     # the drawer's handle bar (2 x 12 x 2 cm, the drawer's outermost shape), pinched across its
     # 2 cm from above; pulled all the way out (0.25 m travel; success: >= 90 %)
