@@ -32,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=collect)
 
     t = ps.add_parser("train", help="train the pose (or particle) dynamics model on collected transitions")
-    t.add_argument("--model", choices=["pose", "particle"], required=True)
+    t.add_argument("--model", choices=["pose", "pose-world", "particle"], required=True,
+                   help="pose: push in the block frame; pose-world: the paper's plain pose + push inputs")
     t.add_argument("--data", default=DEFAULT_DATA)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--epochs", type=int, default=None)
@@ -40,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(func=train)
 
     e = ps.add_parser("eval", help="the dynamics ablation: 10 initial states x seeds")
-    e.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "particle"], default=["heuristic"])
+    e.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-world", "particle"],
+                   default=["heuristic"])
     e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
     e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
     e.add_argument("--max-pushes", type=int, default=30)
@@ -74,11 +76,12 @@ def train(args) -> int:
     out = Path(args.out) if args.out else _checkpoint_dir() / f"{args.model}.pt"
     out.parent.mkdir(parents=True, exist_ok=True)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
-    if args.model == "pose":
+    if args.model in ("pose", "pose-world"):
         from d2f.pusht.dynamics import PoseModel
 
         model = PoseModel.train_on(data["pose_before"], data["pose_after"], data["push"], seed=args.seed,
-                                   epochs=args.epochs or 300, log=log)
+                                   epochs=args.epochs or 300, inputs="world" if args.model == "pose-world" else "block-frame",
+                                   log=log)
     else:
         from d2f.pusht.particle_model import ParticleModel
 
@@ -100,10 +103,10 @@ def load_model(name: str, checkpoint_dir=None):
         from d2f.pusht.dynamics import HeuristicModel
 
         return HeuristicModel()
-    if name == "pose":
+    if name in ("pose", "pose-world"):
         from d2f.pusht.dynamics import PoseModel
 
-        return PoseModel.load(d / "pose.pt")
+        return PoseModel.load(d / f"{name}.pt")
     from d2f.pusht.particle_model import ParticleModel
 
     return ParticleModel.load(d / "particle.pt")

@@ -164,3 +164,22 @@ def test_episode_and_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "sim-state, privileged" in out and "| heuristic |" in out
     assert (tmp_path / "table.md").is_file() and (tmp_path / "results.json").is_file()
+
+
+def test_particle_model_loss_falls_and_predicts_tracked_points(tmp_path, world):
+    from d2f.pusht.data import collect_transitions
+    from d2f.pusht.particle_model import ParticleModel
+
+    d = collect_transitions(2, seed=4, pushes_per_episode=2)
+    m = ParticleModel.train_on(d, epochs=6, width=16, blocks=1, k=8, batch=1, lr=5e-3, seed=0)
+    assert m.losses[-1] < m.losses[0]
+    p = pusht.observe_particles(world, seed=0)
+    xyz = p.xyz[p.object]
+    with pytest.raises(ValueError, match="observe"):
+        m.predict(xyz, d["push"][0])
+    pushes = pusht.sample_pushes(pusht.TShape.from_scene(), pusht.pose2d(world.body_pose("tblock")), 5, seed=0)
+    out = m.observe(p).predict_batch(xyz, pushes)
+    assert out.shape == (5, len(xyz), 3) and np.isfinite(out).all()
+    m.save(tmp_path / "particle.pt")
+    again = ParticleModel.load(tmp_path / "particle.pt").observe(p)
+    np.testing.assert_allclose(again.predict_batch(xyz, pushes), out, atol=1e-6)

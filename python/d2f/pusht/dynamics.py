@@ -125,6 +125,19 @@ def apply_pose_delta(pose, delta) -> np.ndarray:
                      wrap_angle(pose[..., 2] + delta[..., 2])], axis=-1)
 
 
+POSE_INPUTS = ("block-frame", "world")
+
+
+def _pose_io(pose, pushes, inputs: str) -> np.ndarray:
+    """Network inputs: ``block-frame`` the push in the block's frame (5); ``world`` the paper's plain
+    "block pose and push skill parameters": x, y, cos yaw, sin yaw and the 5 push values (9)."""
+    if inputs == "block-frame":
+        return push_in_frame(pose, pushes)
+    p = _pushes(pushes)
+    pose = np.broadcast_to(np.asarray(pose, dtype=np.float64), (len(p), 3))
+    return np.c_[pose[:, :2], np.cos(pose[:, 2]), np.sin(pose[:, 2]), p]
+
+
 def _mlp(n_in: int, n_out: int, hidden: int, layers: int):
     import torch.nn as nn
 
@@ -137,8 +150,10 @@ def _mlp(n_in: int, n_out: int, hidden: int, layers: int):
 
 
 class PoseModel(DynamicsModel):
-    """Block pose + push -> pose change, a torch MLP on the push in the block frame (the pose itself
-    enters through that frame change: on a flat table the response depends on the relative push only).
+    """Block pose + push -> pose change, a torch MLP. ``inputs="block-frame"`` (default) gives it the
+    push in the block's frame and reads the change in that frame (on a flat table the response depends
+    on the relative push only); ``inputs="world"`` is the paper's plain form, pose and push as they
+    are, change in world axes.
 
     Build with `PoseModel.train_on` or `PoseModel.load`; call `track(body_points)` with the tracked
     particles' body-frame positions (N,3) before predicting."""
@@ -149,6 +164,7 @@ class PoseModel(DynamicsModel):
         self.net = net.eval()
         self.stats = {k: np.asarray(v, dtype=np.float64) for k, v in stats.items()}
         self.meta = dict(meta or {})
+        self.inputs = self.meta.get("inputs", "block-frame")
         self.body = None
 
     def track(self, body_points) -> "PoseModel":
@@ -158,10 +174,13 @@ class PoseModel(DynamicsModel):
     def predict_pose_delta(self, pose, pushes) -> np.ndarray:
         import torch
 
-        x = (push_in_frame(pose, pushes) - self.stats["x_mean"]) / self.stats["x_std"]
+        x = (_pose_io(pose, pushes, self.inputs) - self.stats["x_mean"]) / self.stats["x_std"]
         with torch.no_grad():
             y = self.net(torch.as_tensor(x, dtype=torch.float32)).numpy().astype(np.float64)
-        return y * self.stats["y_std"] + self.stats["y_mean"]
+        y = y * self.stats["y_std"] + self.stats["y_mean"]
+        if self.inputs == "world":  # back into the block frame
+            y = pose_delta_in_frame(np.broadcast_to(pose, y.shape), np.asarray(pose) + y)
+        return y
 
     def predict_batch(self, xyz, pushes) -> np.ndarray:
         xyz = _xyz(xyz)
@@ -179,18 +198,23 @@ class PoseModel(DynamicsModel):
 
     @classmethod
     def train_on(cls, pose_before, pose_after, pushes, *, epochs: int = 300, hidden: int = 128, layers: int = 3,
-                 lr: float = 2e-3, seed: int = 0, batch: int = 128, log=None) -> "PoseModel":
+                 lr: float = 2e-3, seed: int = 0, batch: int = 128, inputs: str = "block-frame", log=None) -> "PoseModel":
         """Fits the MLP to transitions (pose before (M,3), after (M,3), push (M,5)); MSE on the
         standardised pose change. Seeded."""
         import torch
 
         torch.manual_seed(seed)
-        x = push_in_frame(np.asarray(pose_before, dtype=np.float64), pushes)
+        if inputs not in POSE_INPUTS:
+            raise ValueError(f"expected inputs in {POSE_INPUTS}, got {inputs!r}")
+        pose_before, pose_after = np.asarray(pose_before, np.float64), np.asarray(pose_after, np.float64)
+        x = _pose_io(pose_before, pushes, inputs)
         y = pose_delta_in_frame(pose_before, pose_after)
+        if inputs == "world":
+            y = np.c_[pose_after[:, :2] - pose_before[:, :2], wrap_angle(pose_after[:, 2] - pose_before[:, 2])]
         stats = {"x_mean": x.mean(0), "x_std": x.std(0) + 1e-6, "y_mean": y.mean(0), "y_std": y.std(0) + 1e-6}
         X = torch.as_tensor((x - stats["x_mean"]) / stats["x_std"], dtype=torch.float32)
         Y = torch.as_tensor((y - stats["y_mean"]) / stats["y_std"], dtype=torch.float32)
-        net = _mlp(5, 3, hidden, layers)
+        net = _mlp(x.shape[1], 3, hidden, layers)
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs)
         gen = torch.Generator().manual_seed(seed)
@@ -209,7 +233,8 @@ class PoseModel(DynamicsModel):
             losses.append(total / len(X))
             if log and (epoch % 50 == 0 or epoch == epochs - 1):
                 log(f"pose model epoch {epoch}: loss {losses[-1]:.4f}")
-        model = cls(net, stats, {"hidden": hidden, "layers": layers, "epochs": epochs, "seed": seed, "lr": lr})
+        model = cls(net, stats, {"hidden": hidden, "layers": layers, "epochs": epochs, "seed": seed, "lr": lr,
+                                 "inputs": inputs})
         model.losses = losses
         return model
 
@@ -233,6 +258,7 @@ class PoseModel(DynamicsModel):
         ck = torch.load(path, map_location="cpu", weights_only=True)
         if ck.get("kind") != "pose":
             raise ValueError(f"{path} is a {ck.get('kind')!r} checkpoint, expected 'pose'")
-        net = _mlp(5, 3, ck["meta"]["hidden"], ck["meta"]["layers"])
+        n_in = 9 if ck["meta"].get("inputs") == "world" else 5
+        net = _mlp(n_in, 3, ck["meta"]["hidden"], ck["meta"]["layers"])
         net.load_state_dict(ck["state"])
         return cls(net, ck["stats"], ck["meta"])

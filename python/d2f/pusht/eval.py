@@ -57,7 +57,6 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     obs = observe_particles(world, shape, seed=seed)
     body = _transform(np.linalg.inv(T0), obs.xyz[obs.object])  # the T's particles in the block frame
     body[:, 2] = np.clip(body[:, 2], 0.0, None)
-    goal_T = np.asarray(pose_from_2d(shape.goal))
     flow, vis = scripted_flow(body, pose2d(T0), shape.goal, frames)
     if hasattr(model, "track"):
         model.track(body)
@@ -67,6 +66,8 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     while not res.success and pushes < max_pushes:
         T = np.asarray(world.body_pose("tblock"))
         xyz = _transform(T, body)  # privileged tracking (sim-state)
+        if hasattr(model, "observe"):  # the particle model sees the scene's particles, rendered now
+            model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes))
         t = time.perf_counter()
         step = plan_push(model, xyz, flow, vis, shape, body_points=body, r=r, lookahead=lookahead,
                          seed=int(rng.integers(2 ** 31)))
@@ -74,7 +75,6 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         step.push.execute(world)
         pushes += 1
         res = world.success()
-    del goal_T
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2),
             "plan_s_per_push": plan_s / max(pushes, 1), "observation": OBSERVATION, "flow": FLOW}
