@@ -41,7 +41,6 @@ test: build
 demo: build
 	@echo "d2f demo: Put Bread in Bowl on the offline default (sim dreamer -> flow -> grasp -> plan -> Bullet)"
 	$(VENV)/bin/d2f run --task bread_in_bowl --seed 0 --out out/demo
-	@echo "artefacts in out/demo/: video.mp4 (the dream), flow.npz, plan.npz, rollout.mp4 (the robot), summary.json"
 
 # Benchmarks (not tests): print medians, sizes and the machine. Pinocchio is a bench-only dependency.
 bench: build

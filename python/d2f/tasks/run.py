@@ -327,8 +327,10 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             best = None
             # IK seeds: the start, and a few arm postures with the wrist and elbow elsewhere in their
             # range (the 7th degree of freedom decides how far the wrist can turn with the part)
-            seeds = [q_home] + [q_home + np.asarray(d) for d in
-                                ([0, 0, 0, 0.4, 0, -0.8, 0], [0, 0, 0.6, 0, -0.6, -0.5, 0], [0, 0, -0.6, 0, 0.6, -0.5, 0])]
+            facing = q_home.copy()
+            facing[0] = np.arctan2(G[1, 3], G[0, 3])  # the shoulder turned towards the grasp
+            moves = ([0, 0, 0, 0.4, 0, -0.8, 0], [0, 0, 0.6, 0, -0.6, -0.5, 0], [0, 0, -0.6, 0, 0.6, -0.5, 0])
+            seeds = [q_home, facing] + [base + np.asarray(d) for base in (q_home, facing) for d in moves]
             poses = {i: np.linalg.solve(T_base, np.asarray(grasps[i].pose)) for i in alternatives}
             for gi, cand, seed_q in [(i, c, q) for i in alternatives for q in seeds for c in (poses[i], _flip(poses[i]))]:
                 if best is not None and best[0] < 1.0 and gi != best[4]:
@@ -344,15 +346,15 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                     trial = plan_flow(robot, q_g, points, visible, opts.steps, jp, **kw)
                     plan_ok, err = trial.success, float(np.nanmean(trial.optimisation["mean_point_error"]))
                 except ValueError:
-                    plan_ok, err = False, np.inf
+                    trial, plan_ok, err = None, False, np.inf
                 cost = (0.0 if plan_ok else 100.0) + err + 0.01 * float(np.abs(q_pre - q_home).sum())
                 if best is None or cost < best[0]:
-                    best = (cost, cand, pre, q_pre, gi)
+                    best = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
                 if plan_ok and err < 0.01:
                     break
             if best is None:
                 raise _Failure("approach", "the chosen grasp is unreachable (no IK solution for it or its pre-grasp)")
-            _, G, pre, q_pre, gi = best
+            _, G, pre, q_pre, gi, q_g_planned, trial_plan = best
             if gi != choice.index:
                 width = float(grasps[gi].width)
                 summary["grasp"].update(index=gi, pose=G.round(5).tolist(), width_m=round(width, 4),
@@ -372,6 +374,11 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             q0 = np.asarray(world.robot_q)
             try:
                 p = plan_flow(robot, q0, points, visible, opts.steps, jp, **kw)
+                if not p.success and trial_plan is not None and np.abs(q0 - q_g_planned).max() < 0.05:
+                    # the plan from the commanded grasp configuration (the measured one differs by the
+                    # tracking error only)
+                    p = trial_plan
+                    p.metadata["planned_from"] = "the commanded grasp configuration"
             except ValueError as e:
                 raise _Failure("plan", str(e)) from None
             summary["plan"] = {"status": p.status, "message": p.message, "waypoints": int(len(p.times)),
