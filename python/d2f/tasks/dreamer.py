@@ -227,7 +227,7 @@ class SimDreamer:
 
     # --- the video --------------------------------------------------------------------------------
     def generate(self, instruction: str, rgb0: np.ndarray | None = None, goal: np.ndarray | None = None) -> Video:
-        original, world = self._world()
+        _, world = self._world()
         cam = world.camera(self.camera)
         spec = self.spec
         frames, depths, thumb = [], [], np.full((self.frames, 3), np.nan)

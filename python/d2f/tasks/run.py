@@ -16,7 +16,7 @@ import json
 import os
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -204,7 +204,6 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
     ``reason`` set. Raises ValueError only for misuse (unknown task or generator, missing video file)."""
     import d2f
     import d2f.sim
-    from d2f import plan as d2fplan
     from d2f.flow import Camera, extract_flow, make_inputs, write_video
     from d2f.tasks.dreamer import SimDreamer
     from d2f.tasks.execute import Driver, IkFailure
