@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     c = ps.add_parser("collect", help="random-push transitions with privileged sim-state particle tracking")
     c.add_argument("--n", type=int, default=500, help="transitions (paper: 500)")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--seed", type=int, default=1000,
+                   help="episode k uses scene seed SEED + k; the default keeps clear of the eval's initial states (scene seeds 0-9)")
     c.add_argument("--pushes-per-episode", type=int, default=5)
     c.add_argument("--no-particles", action="store_true", help="poses only (enough for the pose model)")
     c.add_argument("--out", default=DEFAULT_DATA)

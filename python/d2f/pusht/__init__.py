@@ -5,6 +5,18 @@ Particles of the scene from four fused cameras, the contact-making push primitiv
 behind one interface (heuristic, pose, particle), random-transition collection, and the
 random-shooting planner that follows the T's 3D object flow. Import explicitly:
 ``from d2f import pusht``. Importing it does not import torch; the learned models do.
+
+Reproduce the shipped checkpoints (``d2f/pusht/checkpoints/*.pt``, each with a .json sidecar holding
+its command, seed and the data's command) and the ablation:
+
+    d2f pusht collect --n 500 --seed 1000          # -> build/pusht/transitions.npz
+    d2f pusht train --model pose --seed 0
+    d2f pusht train --model pose-world --seed 0
+    d2f pusht train --model particle --seed 0 --epochs 8
+    d2f pusht eval --dynamics particle pose pose-world heuristic --trials 100 --out build/pusht/eval
+
+The evaluation's observation and flow are privileged sim-state stand-ins, named in its table
+(see `d2f.pusht.eval`).
 """
 
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d

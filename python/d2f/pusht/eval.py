@@ -3,9 +3,10 @@ initial states x 10 seeds).
 
 Observation and flow modes are named in every result:
 
-* ``observation="sim-state"`` (privileged): the T's particles are observed once from the four rendered
-  cameras, then after each push moved by the T's simulator pose — standing in for the paper's online
-  CoTracker3 tracking lifted with depth.
+* ``observation="sim-state"`` (privileged): the scene's particles are observed once from the four
+  rendered cameras, then after each push the T's are moved by the T's simulator pose — standing in
+  for the paper's online CoTracker3 tracking lifted with depth (and for re-observing the scene the
+  particle model takes as input).
 * ``flow="scripted-sim-state"`` (privileged): the 3D object flow is the T's particles carried along a
   straight-line pose interpolation from the initial to the goal pose (translation and shortest yaw
   together), standing in for flow extracted from a dreamed video.
@@ -31,6 +32,17 @@ FLOW = "scripted-sim-state"
 
 def _transform(T, pts) -> np.ndarray:
     return pts @ T[:3, :3].T + T[:3, 3]
+
+
+def _moved(obs, T):
+    """Scene particles with the T's ones moved by ``T`` (privileged sim-state tracking)."""
+    from dataclasses import replace
+
+    xyz = obs.xyz.copy()
+    xyz[obs.object] = _transform(T, obs.xyz[obs.object])
+    normals = obs.normals.copy()
+    normals[obs.object] = obs.normals[obs.object] @ T[:3, :3].T
+    return replace(obs, xyz=xyz, normals=normals)
 
 
 def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarray, np.ndarray]:
@@ -66,8 +78,8 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     while not res.success and pushes < max_pushes:
         T = np.asarray(world.body_pose("tblock"))
         xyz = _transform(T, body)  # privileged tracking (sim-state)
-        if hasattr(model, "observe"):  # the particle model sees the scene's particles, rendered now
-            model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes))
+        if hasattr(model, "observe"):  # the particle model's view of the scene, tracked like the T's
+            model.observe(_moved(obs, T @ np.linalg.inv(T0)))
         t = time.perf_counter()
         step = plan_push(model, xyz, flow, vis, shape, body_points=body, r=r, lookahead=lookahead,
                          seed=int(rng.integers(2 ** 31)))
