@@ -47,6 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
     e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
     e.add_argument("--max-pushes", type=int, default=30)
+    e.add_argument("--observation", choices=["sim-state", "rendered"], default="sim-state",
+                   help="sim-state: privileged T pose tracking; rendered: pose registered to the cameras' points after every push")
     e.add_argument("--checkpoint-dir", default=None)
     e.add_argument("--out", default=None, help="write results.json and table.md here")
     e.add_argument("--quiet", action="store_true")
@@ -124,7 +126,7 @@ def evaluate(args) -> int:
         rs = []
         for k in range(args.trials):
             r = run_episode(model, INITIAL_STATES[k % len(INITIAL_STATES)], k // len(INITIAL_STATES), r=args.r,
-                            max_pushes=args.max_pushes)
+                            max_pushes=args.max_pushes, observation=args.observation)
             rs.append(r)
             if not args.quiet:
                 print(f"{name} trial {k}: state {r['initial_state']} seed {r['seed']} "

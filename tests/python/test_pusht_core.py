@@ -162,7 +162,7 @@ def test_episode_and_cli(tmp_path, capsys):
     assert main(["pusht", "eval", "--dynamics", "heuristic", "--trials", "1", "--r", "16", "--max-pushes", "2",
                  "--quiet", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "sim-state, privileged" in out and "| heuristic |" in out
+    assert "sim-state (privileged)" in out and "| heuristic |" in out
     assert (tmp_path / "table.md").is_file() and (tmp_path / "results.json").is_file()
 
 
@@ -183,3 +183,18 @@ def test_particle_model_loss_falls_and_predicts_tracked_points(tmp_path, world):
     m.save(tmp_path / "particle.pt")
     again = ParticleModel.load(tmp_path / "particle.pt").observe(p)
     np.testing.assert_allclose(again.predict_batch(xyz, pushes), out, atol=1e-6)
+
+
+def test_rendered_observation_registers_the_t(shape):
+    from d2f.pusht.observe import estimate_pose, t_points
+
+    for seed in (0, 3, 7):
+        w = d2f.sim.World.from_scene("push_t", seed=seed)
+        est = estimate_pose(t_points(w, shape), shape)
+        true = pusht.pose2d(w.body_pose("tblock"))
+        assert np.hypot(*(est[:2] - true[:2])) < 0.004
+        assert abs((est[2] - true[2] + np.pi) % (2 * np.pi) - np.pi) < np.radians(1.5)
+    r = run_episode(HeuristicModel(), 0, 0, r=16, max_pushes=2, observation="rendered")
+    assert r["observation"] == "rendered" and 1 <= r["pushes"] <= 2
+    with pytest.raises(ValueError, match="observation"):
+        run_episode(HeuristicModel(), 0, 0, observation="oracle")

@@ -7,6 +7,10 @@ Observation and flow modes are named in every result:
   rendered cameras, then after each push the T's are moved by the T's simulator pose — standing in
   for the paper's online CoTracker3 tracking lifted with depth (and for re-observing the scene the
   particle model takes as input).
+* ``observation="rendered"``: after every push the scene is rendered again from the four cameras;
+  the T's pose is registered to its segmented points (`d2f.pusht.observe.estimate_pose`, the
+  renderer's segmentation standing in for SAM 2) and carries the T's particles; the particle model
+  gets the freshly observed scene particles. Only the success test reads the simulator.
 * ``flow="scripted-sim-state"`` (privileged): the 3D object flow is the T's particles carried along a
   straight-line pose interpolation from the initial to the goal pose (translation and shortest yaw
   together), standing in for flow extracted from a dreamed video.
@@ -26,7 +30,7 @@ from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
 __all__ = ["INITIAL_STATES", "ablation_table", "run_episode", "scripted_flow"]
 
 INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
-OBSERVATION = "sim-state"
+OBSERVATIONS = ("sim-state", "rendered")
 FLOW = "scripted-sim-state"
 
 
@@ -59,13 +63,25 @@ def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarra
 
 
 def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
-                max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60) -> dict:
-    """One Push-T trial (observation ``sim-state``, flow ``scripted-sim-state``; see the module doc)."""
+                max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60,
+                observation: str = "sim-state") -> dict:
+    """One Push-T trial (flow ``scripted-sim-state``; observation ``sim-state`` or ``rendered``; see the
+    module doc)."""
     import d2f.sim
+    from d2f.pusht.observe import estimate_pose, t_points
 
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"expected observation in {OBSERVATIONS}, got {observation!r}")
+    rendered = observation == "rendered"
     shape = TShape.from_scene(scene)
     world = d2f.sim.World.from_scene(scene, seed=initial_state)
-    T0 = np.asarray(world.body_pose("tblock"))
+
+    def pose_now() -> np.ndarray:
+        if rendered:
+            return pose_from_2d(estimate_pose(t_points(world, shape), shape))
+        return np.asarray(world.body_pose("tblock"))
+
+    T0 = pose_now()
     obs = observe_particles(world, shape, seed=seed)
     body = _transform(np.linalg.inv(T0), obs.xyz[obs.object])  # the T's particles in the block frame
     body[:, 2] = np.clip(body[:, 2], 0.0, None)
@@ -76,10 +92,13 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     pushes, plan_s = 0, 0.0
     res = world.success()
     while not res.success and pushes < max_pushes:
-        T = np.asarray(world.body_pose("tblock"))
-        xyz = _transform(T, body)  # privileged tracking (sim-state)
-        if hasattr(model, "observe"):  # the particle model's view of the scene, tracked like the T's
-            model.observe(_moved(obs, T @ np.linalg.inv(T0)))
+        T = T0 if pushes == 0 else pose_now()
+        xyz = _transform(T, body)  # the T's particles carried by its pose (simulator's or registered)
+        if hasattr(model, "observe"):  # the particle model's view of the scene
+            if rendered:
+                model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes))
+            else:  # tracked like the T's
+                model.observe(_moved(obs, T @ np.linalg.inv(T0)))
         t = time.perf_counter()
         step = plan_push(model, xyz, flow, vis, shape, body_points=body, r=r, lookahead=lookahead,
                          seed=int(rng.integers(2 ** 31)))
@@ -89,12 +108,14 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         res = world.success()
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2),
-            "plan_s_per_push": plan_s / max(pushes, 1), "observation": OBSERVATION, "flow": FLOW}
+            "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": FLOW}
 
 
 def ablation_table(results: dict[str, list[dict]]) -> str:
     """A markdown table: one row per dynamics model over its trials."""
-    lines = [f"Push-T dynamics ablation (observation: {OBSERVATION}, privileged; flow: {FLOW}, privileged)",
+    modes = sorted({r["observation"] for rs in results.values() for r in rs})
+    named = ", ".join(f"{m} (privileged)" if m == "sim-state" else m for m in modes)
+    lines = [f"Push-T dynamics ablation (observation: {named}; flow: {FLOW}, privileged)",
              "", "| dynamics | success | mean pushes | median pos err [cm] | median angle err [deg] | plan s/push |",
              "|---|---|---|---|---|---|"]
     for name, rs in results.items():
