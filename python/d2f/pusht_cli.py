@@ -41,6 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--out", default=None, help="checkpoint path (default: the shipped checkpoint d2f/pusht/checkpoints/MODEL.pt)")
     t.set_defaults(func=train)
 
+    s = ps.add_parser("score", help="held-out prediction error of each model on collected transitions")
+    s.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-world", "particle"],
+                   default=["heuristic", "pose", "pose-world", "particle"])
+    s.add_argument("--data", required=True, help="transitions not trained on, e.g. from `d2f pusht collect --seed 5000`")
+    s.add_argument("--checkpoint-dir", default=None)
+    s.set_defaults(func=score)
+
     e = ps.add_parser("eval", help="the dynamics ablation: 10 initial states x seeds")
     e.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-world", "particle"],
                    default=["heuristic"])
@@ -113,6 +120,19 @@ def load_model(name: str, checkpoint_dir=None):
     from d2f.pusht.particle_model import ParticleModel
 
     return ParticleModel.load(d / "particle.pt")
+
+
+def score(args) -> int:
+    from d2f.pusht.data import load_transitions
+    from d2f.pusht.eval import prediction_error
+
+    data, meta = load_transitions(args.data)
+    print(f"held-out prediction error of the T's particles over {args.data} ({meta.get('command', '?')})\n")
+    print("| dynamics | mean [mm] | median [mm] | no-motion mean [mm] |\n|---|---|---|---|")
+    for name in args.dynamics:
+        e = prediction_error(load_model(name, args.checkpoint_dir), data)
+        print(f"| {name} | {1000 * e['mean']:.2f} | {1000 * e['median']:.2f} | {1000 * e['no_motion']:.2f} |")
+    return 0
 
 
 def evaluate(args) -> int:

@@ -147,6 +147,10 @@ def test_collect_tracks_particles_by_sim_pose(tmp_path):
         np.testing.assert_array_equal(after[~obj], xyz[~obj])  # the board does not move
         T = pusht.pose_from_2d(d["pose_after"][i]) @ np.linalg.inv(pusht.pose_from_2d(d["pose_before"][i]))
         np.testing.assert_allclose(after[obj], _transform(T, xyz[obj].astype(float)), atol=2e-5)
+    from d2f.pusht.eval import prediction_error
+
+    e = prediction_error(HeuristicModel(), d)
+    assert e["transitions"] == 3 and 0 <= e["mean"] and e["no_motion"] > 0
     save_transitions(tmp_path / "t.npz", d, {"seed": 2, "command": "test"})
     back, meta = load_transitions(tmp_path / "t.npz")
     assert meta["seed"] == 2 and meta["command"] == "test"

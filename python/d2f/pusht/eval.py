@@ -27,7 +27,7 @@ from d2f.pusht.particles import observe_particles
 from d2f.pusht.planner import LOOKAHEAD, plan_push
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
 
-__all__ = ["INITIAL_STATES", "ablation_table", "run_episode", "scripted_flow"]
+__all__ = ["INITIAL_STATES", "ablation_table", "prediction_error", "run_episode", "scripted_flow"]
 
 INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
 OBSERVATIONS = ("sim-state", "rendered")
@@ -125,3 +125,27 @@ def ablation_table(results: dict[str, list[dict]]) -> str:
                      f"{np.degrees(np.median([r['angle_error'] for r in rs])):.1f} | "
                      f"{np.mean([r['plan_s_per_push'] for r in rs]):.3f} |")
     return "\n".join(lines)
+
+
+def prediction_error(model: DynamicsModel, data: dict) -> dict:
+    """Mean distance [m] between predicted and true positions of the T's particles over transitions
+    from `d2f.pusht.data.collect_transitions` (with particles), and the same for "no motion"."""
+    from d2f.pusht.particles import Particles
+
+    off = data["offsets"]
+    errs, still = [], []
+    for i in range(len(off) - 1):
+        rows = slice(off[i], off[i + 1])
+        f = data["feats"][rows].astype(np.float64)
+        obj = data["is_object"][rows]
+        xyz, true = f[obj, :3], data["xyz_after"][rows][obj]
+        T0 = pose_from_2d(data["pose_before"][i], 0.02)
+        if hasattr(model, "track"):
+            model.track(_transform(np.linalg.inv(T0), xyz))
+        if hasattr(model, "observe"):
+            model.observe(Particles(f[:, :3], f[:, 3:6], f[:, 6:9], np.zeros(len(f), np.int32), obj))
+        pred = model.predict(xyz, data["push"][i])
+        errs.append(np.linalg.norm(pred - true, axis=1).mean())
+        still.append(np.linalg.norm(xyz - true, axis=1).mean())
+    return {"mean": float(np.mean(errs)), "median": float(np.median(errs)), "no_motion": float(np.mean(still)),
+            "transitions": len(errs)}
