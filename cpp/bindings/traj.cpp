@@ -133,12 +133,12 @@ void bind_traj(py::module_& m) {
       "make_joint_plan",
       [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
          const py::array_t<double, py::array::c_style | py::array::forcecast>& tcp_poses,
-         const JointPlanOptions& options) {
+         const JointPlanOptions& options, const Eigen::Ref<const Eigen::MatrixXd>& path) {
         const auto poses = poses_from_array(tcp_poses, "tcp_poses");
         py::gil_scoped_release release;
-        return make_joint_plan(robot, q0, poses, options);
+        return make_joint_plan(robot, q0, poses, options, path);
       },
-      py::arg("robot"), py::arg("q0"), py::arg("tcp_poses"), py::arg("options"),
+      py::arg("robot"), py::arg("q0"), py::arg("tcp_poses"), py::arg("options"), py::arg("path") = Eigen::MatrixXd(),
       "Spline + 1 cm / 20 deg resampling of the TCP poses from fk(q0), IK chain, timing within limits.");
 }
 

@@ -71,7 +71,7 @@ kin::Pose PoseSpline::evaluate(double u) const {
   return pose;
 }
 
-std::vector<kin::Pose> resample_poses(const PoseSpline& spline, const ResampleOptions& options) {
+std::vector<double> resample_parameters(const PoseSpline& spline, const ResampleOptions& options) {
   if (!(options.min_distance > 0.0) || !(options.min_angle > 0.0) || options.samples_per_segment < 1) {
     throw std::invalid_argument("ResampleOptions: min_distance and min_angle must be > 0, samples_per_segment >= 1");
   }
@@ -79,22 +79,31 @@ std::vector<kin::Pose> resample_poses(const PoseSpline& spline, const ResampleOp
     const kin::PoseDistance d = kin::pose_distance(a, b);
     return d.position >= options.min_distance || d.angle >= options.min_angle;
   };
-  std::vector<kin::Pose> out{spline.evaluate(0.0)};
+  std::vector<double> u{0.0};
+  kin::Pose last_kept = spline.evaluate(0.0);
   const int k = spline.keyframes();
-  if (k == 1) return out;
+  if (k == 1) return u;
   const int dense = (k - 1) * options.samples_per_segment;
   for (int s = 1; s < dense; ++s) {
-    const kin::Pose p = spline.evaluate(double(s) / dense);
-    if (far_enough(p, out.back())) out.push_back(p);
+    const double us = double(s) / dense;
+    const kin::Pose p = spline.evaluate(us);
+    if (far_enough(p, last_kept)) {
+      u.push_back(us);
+      last_kept = p;
+    }
   }
   // Always keep the final pose; drop trailing samples that would sit too close to it.
   const kin::Pose last = spline.evaluate(1.0);
-  while (out.size() > 1 && !far_enough(last, out.back())) out.pop_back();
-  if (out.size() == 1 && kin::pose_distance(last, out.front()).position == 0.0 &&
-      kin::pose_distance(last, out.front()).angle == 0.0) {
-    return out;  // the spline does not move
-  }
-  out.push_back(last);
+  while (u.size() > 1 && !far_enough(last, spline.evaluate(u.back()))) u.pop_back();
+  const kin::PoseDistance still = kin::pose_distance(last, spline.evaluate(0.0));
+  if (u.size() == 1 && still.position == 0.0 && still.angle == 0.0) return u;  // the spline does not move
+  u.push_back(1.0);
+  return u;
+}
+
+std::vector<kin::Pose> resample_poses(const PoseSpline& spline, const ResampleOptions& options) {
+  std::vector<kin::Pose> out;
+  for (const double u : resample_parameters(spline, options)) out.push_back(spline.evaluate(u));
   return out;
 }
 

@@ -40,10 +40,12 @@ def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _
 
 def make_joint_plan(robot, q0, tcp_poses, *, acceleration_limits=None, robot_name: str = "franka_panda",
                     min_distance: float = 0.01, min_angle: float = np.radians(20.0), velocity_scale: float = 0.5,
-                    acceleration_scale: float = 0.5, max_joint_step: float = 0.5) -> _core.JointPlan:
+                    acceleration_scale: float = 0.5, max_joint_step: float = 0.5, path=None) -> _core.JointPlan:
     """Spline-fit and resample (paper: 1 cm / 20°) the TCP path from fk(q0) through ``tcp_poses``,
     solve IK along it, and time it within the velocity limits (URDF) and acceleration limits
-    (``acceleration_limits`` or the robot's ``limits.json``), scaled by the given fractions."""
+    (``acceleration_limits`` or the robot's ``limits.json``), scaled by the given fractions. ``path``
+    (H, N), the configurations reaching ``tcp_poses`` (the optimiser's q), seeds the IK so the
+    waypoints stay on the optimised branch."""
     from d2f import robots
 
     opts = _core.JointPlanOptions()
@@ -54,7 +56,9 @@ def make_joint_plan(robot, q0, tcp_poses, *, acceleration_limits=None, robot_nam
     opts.velocity_scale = velocity_scale
     opts.acceleration_scale = acceleration_scale
     opts.max_joint_step = max_joint_step
-    plan = _core.make_joint_plan(robot, np.asarray(q0, dtype=np.float64), np.asarray(tcp_poses, dtype=np.float64), opts)
+    path = np.zeros((0, 0)) if path is None else np.asarray(path, dtype=np.float64)
+    plan = _core.make_joint_plan(robot, np.asarray(q0, dtype=np.float64), np.asarray(tcp_poses, dtype=np.float64), opts,
+                                 path)
     if plan.status == _core.JointPlanStatus.invalid_input:
         raise ValueError(plan.message)
     return plan
@@ -81,6 +85,6 @@ def plan_rigid_grasp(robot, q0, points, visible, *, steps: int = 64, align: str 
     points_tcp = (points[0, attached] - tcp0[:3, 3]) @ tcp0[:3, :3]
     target, target_visible = time_align(points[:, attached], visible[:, attached].astype(bool), steps, align)
     result = optimize_rigid_grasp(robot, q0, points_tcp, target, target_visible, **options)
-    jp = make_joint_plan(robot, q0, result.tcp_poses, **(joint_plan or {}))
+    jp = make_joint_plan(robot, q0, result.tcp_poses, **{"path": result.q, **(joint_plan or {})})
     return Plan.from_results(robot, q0, result, jp, metadata={"steps": steps, "align": align,
                                                                 "attached_points": int(attached.sum())})

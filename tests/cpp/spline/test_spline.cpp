@@ -212,6 +212,34 @@ TEST(JointPlan, WaypointsReproduceTheSampledPosesWithinLimits) {
   EXPECT_LE(ra, 1.0);
 }
 
+TEST(JointPlan, PathSeedsKeepTheWaypointsOnTheOptimisedBranch) {
+  const kin::RobotModel m = test::panda();
+  Eigen::VectorXd q0(7);
+  q0 << 0.2, -0.4, 0.3, -2.0, 0.4, 1.7, 0.5;
+  Eigen::MatrixXd path(30, 7);
+  std::vector<Pose> poses;
+  for (int t = 0; t < 30; ++t) {
+    Eigen::VectorXd q = q0;
+    q[0] -= 0.5 * (t + 1) / 30.0;
+    q[2] += 0.6 * (t + 1) / 30.0;  // the elbow swings in the arm's null space as well
+    q[4] -= 0.4 * (t + 1) / 30.0;
+    path.row(t) = q.transpose();
+    poses.push_back(m.fk(q));
+  }
+  traj::JointPlanOptions o;
+  o.acceleration_limits = Eigen::VectorXd::Constant(7, 10.0);
+  const traj::JointPlan plan = traj::make_joint_plan(m, q0, poses, o, path);
+  ASSERT_EQ(plan.status, traj::JointPlanStatus::kOk) << plan.message;
+  for (int i = 0; i < plan.waypoints.rows(); ++i) {
+    double nearest = (plan.waypoints.row(i) - q0.transpose()).cwiseAbs().maxCoeff();
+    for (int t = 0; t < 30; ++t) nearest = std::min(nearest, (plan.waypoints.row(i) - path.row(t)).cwiseAbs().maxCoeff());
+    EXPECT_LT(nearest, 0.03) << "waypoint " << i << " left the optimised branch";
+    const auto d = kin::pose_distance(m.fk(plan.waypoints.row(i).transpose()), plan.tcp_poses[i]);
+    EXPECT_LE(d.position, 1e-3);
+  }
+  EXPECT_EQ(traj::make_joint_plan(m, q0, poses, o, path.topRows(5)).status, traj::JointPlanStatus::kInvalidInput);
+}
+
 TEST(JointPlan, BadInputIsAStatus) {
   const kin::RobotModel m = test::panda();
   traj::JointPlanOptions o;  // no acceleration limits

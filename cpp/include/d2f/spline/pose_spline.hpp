@@ -50,4 +50,7 @@ struct ResampleOptions {
 /// @return the samples, first pose first; a single pose when the spline does not move at all.
 std::vector<kin::Pose> resample_poses(const PoseSpline& spline, const ResampleOptions& options = ResampleOptions{});
 
+/// The spline parameters u ∈ [0, 1] of the samples `resample_poses` returns (same order).
+std::vector<double> resample_parameters(const PoseSpline& spline, const ResampleOptions& options = ResampleOptions{});
+
 }  // namespace d2f::spline

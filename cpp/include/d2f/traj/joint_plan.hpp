@@ -47,7 +47,11 @@ struct JointPlan {
 
 /// Plans the joint motion that moves the TCP from its pose at q0 through `tcp_poses` (e.g. the
 /// optimiser's). Expected failures are a status, never an exception.
+/// @param path optional (H×N) joint configurations that reach `tcp_poses` (the optimiser's q): each
+///   sample's IK then starts from the path interpolated at the sample, so the waypoints stay on the
+///   optimised branch of the redundant arm; the previous waypoint is the fallback seed. Empty: none.
 JointPlan make_joint_plan(const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
-                          const std::vector<kin::Pose>& tcp_poses, const JointPlanOptions& options);
+                          const std::vector<kin::Pose>& tcp_poses, const JointPlanOptions& options,
+                          const Eigen::Ref<const Eigen::MatrixXd>& path = Eigen::MatrixXd());
 
 }  // namespace d2f::traj
