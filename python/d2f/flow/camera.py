@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from d2f.flow._atomic import write_text_atomic
+from d2f._atomic import write_text_atomic
 
 
 def _matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:

@@ -144,7 +144,7 @@ def write_video(path: str | Path, frames: np.ndarray, fps: float = 10.0) -> None
     """T×H×W×3 uint8 RGB → an H.264 (or MPEG-4) file, written atomically."""
     import av
 
-    from d2f.flow._atomic import atomic_path
+    from d2f._atomic import atomic_path
 
     frames = _check_frames(frames, "frames")
     h, w = frames.shape[1:3]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from d2f.flow._atomic import atomic_path
+from d2f._atomic import atomic_path
 from d2f.flow.camera import Camera
 
 FORMAT = "d2f.ObjectFlow"

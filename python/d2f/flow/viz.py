@@ -44,7 +44,7 @@ def plot_flow_3d(path: str | Path, flow: ObjectFlow, max_points: int = 200) -> N
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from d2f.flow._atomic import atomic_path
+    from d2f._atomic import atomic_path
 
     fig = plt.figure(figsize=(6, 5), dpi=100)
     ax = fig.add_subplot(projection="3d")

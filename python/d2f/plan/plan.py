@@ -6,7 +6,6 @@ import json
 import os
 import struct
 import io
-import tempfile
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -16,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from d2f import _core
+from d2f._atomic import write_bytes_atomic
 
 __all__ = ["Plan", "FORMAT_VERSION"]
 
@@ -110,7 +110,7 @@ class Plan:
         body = b"".join([b"D2FTRAJ\0", struct.pack("<IIQ", 1, n, k), self.times.astype("<f8").tobytes(),
                          np.ascontiguousarray(self.waypoints, dtype="<f8").tobytes(), lo.astype("<f8").tobytes(),
                          hi.astype("<f8").tobytes()])
-        return _write_atomic(Path(path), body + struct.pack("<I", zlib.crc32(body)))
+        return write_bytes_atomic(Path(path), body + struct.pack("<I", zlib.crc32(body)))
 
     def save(self, path: str | os.PathLike) -> Path:
         """Writes ``path`` (.npz) atomically: a temporary file in the same folder, then a rename."""
@@ -127,7 +127,7 @@ class Plan:
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
         buffer = io.BytesIO()
         np.savez(buffer, **arrays)
-        return _write_atomic(path, buffer.getvalue())
+        return write_bytes_atomic(path, buffer.getvalue())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Plan":
@@ -156,16 +156,3 @@ class Plan:
                    joint_names=list(meta["joint_names"]), status=meta["status"], message=meta.get("message", ""),
                    optimisation=optimisation, metadata=meta.get("metadata", {}))
 
-
-def _write_atomic(path: Path, data: bytes) -> Path:
-    """Writes ``data`` to a temporary file beside ``path``, then renames it over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path

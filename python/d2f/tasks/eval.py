@@ -7,7 +7,8 @@ import sys
 import time
 from pathlib import Path
 
-from d2f.tasks.run import RunOptions, _write_atomic, run_task
+from d2f._atomic import write_bytes_atomic
+from d2f.tasks.run import RunOptions, run_task
 from d2f.tasks.specs import task_spec
 
 __all__ = ["evaluate_tasks", "format_table"]
@@ -48,6 +49,6 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
                      "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": s["metric_name"], "failures": failures})
     command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed} --out {out}"
     table = format_table(rows, command)
-    _write_atomic(out / "table.md", table.encode())
-    _write_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
+    write_bytes_atomic(out / "table.md", table.encode())
+    write_bytes_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
     return table

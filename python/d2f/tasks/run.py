@@ -13,8 +13,6 @@ fingers closing physically; the rigid-grasp plan from the grasp configuration; r
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from d2f._atomic import write_bytes_atomic
 from d2f.tasks.specs import TaskSpec, handle_position, task_spec
 
 __all__ = ["RunOptions", "run_task"]
@@ -45,18 +44,6 @@ class RunOptions:
     grip_force: float = 70.0      # [N] per finger (Franka: up to 140 N in all)
     speed: float = 0.3            # fraction of the velocity and acceleration limits the plan is timed at
     write_artifacts: bool = True
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _json(o):
@@ -437,7 +424,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         if opts.write_artifacts and driver.frames:
             write_video(out / "rollout.mp4", np.stack(driver.frames), opts.rollout_fps)
             summary["artifacts"]["rollout"] = str(out / "rollout.mp4")
-        _write_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_json).encode())
+        write_bytes_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_json).encode())
     return summary
 
 
