@@ -1041,12 +1041,8 @@ TrajectoryResult World::follow_trajectory(const spline::JointTrajectory& traject
   return result;
 }
 
-GripperResult World::gripper_open(double width, double duration) {
-  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
-  if (!(width >= 0 && width <= 0.08)) invalid("expected a gripper width in [0, 0.08] m, got " + std::to_string(width));
-  if (!(duration >= 0 && duration < 60)) invalid("expected a duration in [0, 60) s, got " + std::to_string(duration));
-  r.finger_force_mode = false;
-  r.finger_target = width / 2;
+// Steps for `duration` with the finger command just set, and reports the opening reached.
+GripperResult World::settle_gripper(double duration) {
   GripperResult g;
   const int n = static_cast<int>(std::ceil(duration / timestep()));
   for (int s = 0; s < n; ++s) {
@@ -1057,20 +1053,22 @@ GripperResult World::gripper_open(double width, double duration) {
   return g;
 }
 
+GripperResult World::gripper_open(double width, double duration) {
+  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
+  if (!(width >= 0 && width <= 0.08)) invalid("expected a gripper width in [0, 0.08] m, got " + std::to_string(width));
+  if (!(duration >= 0 && duration < 60)) invalid("expected a duration in [0, 60) s, got " + std::to_string(duration));
+  r.finger_force_mode = false;
+  r.finger_target = width / 2;
+  return settle_gripper(duration);
+}
+
 GripperResult World::gripper_close(double force, double duration) {
   auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
   if (!(force > 0 && force <= 140)) invalid("expected a grasp force in (0, 140] N (Franka's maximum), got " + std::to_string(force));
   if (!(duration >= 0 && duration < 60)) invalid("expected a duration in [0, 60) s, got " + std::to_string(duration));
   r.finger_force_mode = true;
   r.finger_force = force;
-  GripperResult g;
-  const int n = static_cast<int>(std::ceil(duration / timestep()));
-  for (int s = 0; s < n; ++s) {
-    impl_->step_once();
-    ++g.steps;
-  }
-  g.width = gripper_width();
-  return g;
+  return settle_gripper(duration);
 }
 
 PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, double distance) {

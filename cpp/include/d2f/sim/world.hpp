@@ -214,6 +214,7 @@ class World {
 
  private:
   explicit World(std::unique_ptr<Impl> impl);
+  GripperResult settle_gripper(double duration);  // shared tail of gripper_open / gripper_close
   PushResult push_with_robot(double c_x, double c_y, const Eigen::Vector3d& d, double distance);
   std::unique_ptr<Impl> impl_;
 };
