@@ -33,8 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=collect)
 
     t = ps.add_parser("train", help="train the pose (or particle) dynamics model on collected transitions")
-    t.add_argument("--model", choices=["pose", "pose-world", "particle"], required=True,
-                   help="pose: push in the block frame; pose-world: the paper's plain pose + push inputs")
+    t.add_argument("--model", choices=["pose", "pose-block", "particle"], required=True,
+                   help="pose: the paper's block pose + push inputs; pose-block: ours, the push in the block's frame")
     t.add_argument("--data", default=DEFAULT_DATA)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--epochs", type=int, default=None)
@@ -42,22 +42,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(func=train)
 
     s = ps.add_parser("score", help="held-out prediction error of each model on collected transitions")
-    s.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-world", "particle"],
-                   default=["heuristic", "pose", "pose-world", "particle"])
+    s.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-block", "particle"],
+                   default=["heuristic", "pose", "pose-block", "particle"])
     s.add_argument("--data", required=True, help="transitions not trained on, e.g. from `d2f pusht collect --seed 5000`")
     s.add_argument("--checkpoint-dir", default=None)
     s.set_defaults(func=score)
 
-    e = ps.add_parser("eval", help="the dynamics ablation: 10 initial states x seeds")
-    e.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-world", "particle"],
-                   default=["heuristic"])
-    e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
-    e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
-    e.add_argument("--max-pushes", type=int, default=30)
-    e.add_argument("--observation", choices=["sim-state", "rendered"], default="sim-state",
-                   help="sim-state: privileged T pose tracking; rendered: pose registered to the cameras' points after every push")
-    e.add_argument("--checkpoint-dir", default=None)
-    e.add_argument("--out", default=None, help="write results.json and table.md here")
+    e = ps.add_parser("eval", help="the dynamics ablation: 10 initial states x seeds (same as `d2f eval --task push_t`)")
+    add_ablation_arguments(e)
+    e.add_argument("--out", default=None, help="write results.json, table.md and flows/ here")
     e.add_argument("--quiet", action="store_true")
     e.set_defaults(func=evaluate)
 
@@ -86,11 +79,11 @@ def train(args) -> int:
     out = Path(args.out) if args.out else _checkpoint_dir() / f"{args.model}.pt"
     out.parent.mkdir(parents=True, exist_ok=True)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
-    if args.model in ("pose", "pose-world"):
+    if args.model in ("pose", "pose-block"):
         from d2f.pusht.dynamics import PoseModel
 
         model = PoseModel.train_on(data["pose_before"], data["pose_after"], data["push"], seed=args.seed,
-                                   epochs=args.epochs or 300, inputs="world" if args.model == "pose-world" else "block-frame",
+                                   epochs=args.epochs or 300, inputs="world" if args.model == "pose" else "block-frame",
                                    log=log)
     else:
         from d2f.pusht.particle_model import ParticleModel
@@ -113,10 +106,16 @@ def load_model(name: str, checkpoint_dir=None):
         from d2f.pusht.dynamics import HeuristicModel
 
         return HeuristicModel()
-    if name in ("pose", "pose-world"):
+    if name in ("pose", "pose-block"):
         from d2f.pusht.dynamics import PoseModel
 
-        return PoseModel.load(d / f"{name}.pt")
+        model = PoseModel.load(d / f"{name}.pt")
+        want = "world" if name == "pose" else "block-frame"
+        if model.inputs != want:
+            raise ValueError(f"{d / (name + '.pt')} holds a pose model with {model.inputs!r} inputs; {name!r} needs {want!r} "
+                             f"(retrain with `d2f pusht train --model {name}`)")
+        model.name = name
+        return model
     from d2f.pusht.particle_model import ParticleModel
 
     return ParticleModel.load(d / "particle.pt")
@@ -136,28 +135,73 @@ def score(args) -> int:
 
 
 def evaluate(args) -> int:
+    return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
+                        flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet)
+
+
+DYNAMICS = ("heuristic", "pose", "pose-block", "particle")
+
+
+def add_ablation_arguments(e, *, trials: bool = True) -> None:
+    """The dynamics ablation's options (shared by ``d2f pusht eval`` and ``d2f eval --task push_t``)."""
+    e.add_argument("--dynamics", nargs="+", choices=DYNAMICS, default=None,
+                   help="models to compare (default: particle pose heuristic). pose: the paper's pose model (block pose "
+                        "+ push -> pose change); pose-block: ours, the push given in the block's frame")
+    if trials:
+        e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
+    e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
+    e.add_argument("--max-pushes", type=int, default=30)
+    e.add_argument("--observation", choices=["sim-state", "rendered"], default="rendered",
+                   help="rendered: the T's pose registered to the four cameras' points after every push; "
+                        "sim-state: privileged T pose tracking")
+    e.add_argument("--flow", choices=["dreamed", "scripted-sim-state"], default="dreamed",
+                   help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: privileged")
+    e.add_argument("--checkpoint-dir", default=None, help="learned models' checkpoints (default: the shipped ones)")
+
+
+def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation: str, flow: str, checkpoint_dir=None,
+                 out=None, quiet: bool = False) -> int:
+    """Runs ``trials`` episodes per model (trial k: initial state k % 10, planner seed k // 10), prints
+    the ablation table and, with ``out``, writes results.json, table.md and the dreamed flows."""
     from d2f.pusht.eval import INITIAL_STATES, ablation_table, run_episode
 
-    if args.trials < 1 or args.r < 1 or args.max_pushes < 1:
-        raise ValueError(f"expected --trials, --r, --max-pushes >= 1, got {args.trials}, {args.r}, {args.max_pushes}")
+    dynamics = list(dynamics or ("particle", "pose", "heuristic"))
+    if trials < 1 or r < 1 or max_pushes < 1:
+        raise ValueError(f"expected --trials, --r, --max-pushes >= 1, got {trials}, {r}, {max_pushes}")
+    models = {name: load_model(name, checkpoint_dir) for name in dynamics}  # fail before any work
+    flows = {}
+    if flow == "dreamed":
+        from d2f.pusht.dream import dreamed_flow
+
+        for state in sorted({INITIAL_STATES[k % len(INITIAL_STATES)] for k in range(trials)}):
+            flows[state] = dreamed_flow(state)
+            if not quiet:
+                f = flows[state]
+                print(f"dreamed flow of initial state {state}: {int(f.visible[0].sum())} points, "
+                      f"{100 * f.visible[-1].sum() / max(f.visible[0].sum(), 1):.0f} % visible at the end", file=sys.stderr)
     results = {}
-    for name in args.dynamics:
-        model = load_model(name, args.checkpoint_dir)
+    for name, model in models.items():
         rs = []
-        for k in range(args.trials):
-            r = run_episode(model, INITIAL_STATES[k % len(INITIAL_STATES)], k // len(INITIAL_STATES), r=args.r,
-                            max_pushes=args.max_pushes, observation=args.observation)
-            rs.append(r)
-            if not args.quiet:
-                print(f"{name} trial {k}: state {r['initial_state']} seed {r['seed']} "
-                      f"{'success' if r['success'] else 'fail'} after {r['pushes']} pushes "
-                      f"({100 * r['position_error']:.1f} cm, {r['angle_error'] * 57.2958:.1f} deg)", file=sys.stderr)
+        for k in range(trials):
+            state = INITIAL_STATES[k % len(INITIAL_STATES)]
+            res = run_episode(model, state, k // len(INITIAL_STATES), r=r, max_pushes=max_pushes,
+                              observation=observation, flow=flow, dreamed=flows.get(state))
+            rs.append(res)
+            if not quiet:
+                print(f"{name} trial {k}: state {res['initial_state']} seed {res['seed']} "
+                      f"{'success' if res['success'] else 'fail'} after {res['pushes']} pushes "
+                      f"({100 * res['position_error']:.1f} cm, {res['angle_error'] * 57.2958:.1f} deg)", file=sys.stderr)
         results[name] = rs
     table = ablation_table(results)
     print(table)
-    if args.out:
-        out = Path(args.out)
+    if out:
+        from d2f._atomic import write_text_atomic
+
+        out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "results.json").write_text(json.dumps({"command": _command(), "results": results}, indent=1) + "\n")
-        (out / "table.md").write_text(table + "\n")
+        for state, f in flows.items():
+            (out / "flows").mkdir(exist_ok=True)
+            f.save(out / "flows" / f"state_{state}.npz")
+        write_text_atomic(out / "results.json", json.dumps({"command": _command(), "results": results}, indent=1) + "\n")
+        write_text_atomic(out / "table.md", table + "\n")
     return 0

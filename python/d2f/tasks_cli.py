@@ -22,12 +22,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     e = sub.add_parser("eval", help="N randomised trials of a task; a table in the paper's shape",
                        description="Runs --trials randomised initial states drawn from --seed (trial k uses seed S + k), "
-                                   "writes DIR/trials/<k>/summary.json and DIR/table.md, prints the table.")
-    e.add_argument("--task", required=True, nargs="+", choices=sorted(TASKS))
+                                   "writes DIR/trials/<k>/summary.json and DIR/table.md, prints the table. "
+                                   "--task push_t runs the Push-T dynamics ablation instead (10 fixed initial states x "
+                                   "seeds, the paper's protocol; see the Push-T options).")
+    e.add_argument("--task", required=True, nargs="+", choices=sorted([*TASKS, "push_t"]))
     e.add_argument("--trials", type=int, default=10)
     _common(e)
     e.add_argument("--out", required=True, help="output folder")
     e.add_argument("--artifacts", action="store_true", help="also write each trial's videos, flow and plan")
+    from d2f.pusht_cli import add_ablation_arguments
+
+    add_ablation_arguments(e.add_argument_group("Push-T (--task push_t)"), trials=False)
     e.set_defaults(func=evaluate)
 
 
@@ -70,6 +75,15 @@ def evaluate(args) -> int:
 
     if args.trials < 1:
         raise ValueError(f"expected --trials >= 1, got {args.trials}")
+    if "push_t" in args.task:
+        if len(args.task) > 1:
+            raise ValueError("--task push_t runs the Push-T dynamics ablation; evaluate it on its own")
+        from d2f.pusht_cli import run_ablation
+
+        return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
+                            flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet)
+    if args.dynamics is not None:
+        raise ValueError("--dynamics applies to --task push_t only")
     opts = _options(args)
     opts.write_artifacts = bool(args.artifacts)
     table = evaluate_tasks(args.task, args.trials, args.seed, args.out, opts, progress=not args.quiet)

@@ -158,15 +158,15 @@ def test_collect_tracks_particles_by_sim_pose(tmp_path):
 
 
 def test_episode_and_cli(tmp_path, capsys):
-    r = run_episode(HeuristicModel(), 0, 0, r=32, max_pushes=3)
+    r = run_episode(HeuristicModel(), 0, 0, r=32, max_pushes=3, observation="sim-state", flow="scripted-sim-state")
     assert r["observation"] == "sim-state" and r["flow"] == "scripted-sim-state"
     assert 1 <= r["pushes"] <= 3 and isinstance(r["success"], bool)
     from d2f.cli import main
 
     assert main(["pusht", "eval", "--dynamics", "heuristic", "--trials", "1", "--r", "16", "--max-pushes", "2",
-                 "--quiet", "--out", str(tmp_path)]) == 0
+                 "--observation", "sim-state", "--flow", "scripted-sim-state", "--quiet", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "sim-state (privileged)" in out and "| heuristic |" in out
+    assert "sim-state (privileged)" in out and "scripted-sim-state (privileged)" in out and "| heuristic |" in out
     assert (tmp_path / "table.md").is_file() and (tmp_path / "results.json").is_file()
 
 
@@ -198,7 +198,7 @@ def test_rendered_observation_registers_the_t(shape):
         true = pusht.pose2d(w.body_pose("tblock"))
         assert np.hypot(*(est[:2] - true[:2])) < 0.004
         assert abs((est[2] - true[2] + np.pi) % (2 * np.pi) - np.pi) < np.radians(1.5)
-    r = run_episode(HeuristicModel(), 0, 0, r=16, max_pushes=2, observation="rendered")
+    r = run_episode(HeuristicModel(), 0, 0, r=16, max_pushes=2, observation="rendered", flow="scripted-sim-state")
     assert r["observation"] == "rendered" and 1 <= r["pushes"] <= 2
     with pytest.raises(ValueError, match="observation"):
         run_episode(HeuristicModel(), 0, 0, observation="oracle")

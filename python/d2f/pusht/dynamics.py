@@ -8,9 +8,11 @@ Every model predicts where the T-block's points go under a push:
 * `HeuristicModel` — paper: "translates the points of the T-block in the direction and amount of the
   push without any rotation": by the part of the pusher's travel after its disk first reaches a point.
 * `PoseModel` — paper: "takes in the block pose and push skill parameters and predicts the delta pose of
-  the T-block": a small torch MLP; the push is given in the block's frame, the pose change comes back in
-  it. The block's pose is fitted to the particles by correspondence with their body-frame positions
-  (`PoseModel.track`), so the same particles the planner tracks carry the prediction.
+  the T-block": a small torch MLP. ``inputs="world"`` is that form (``d2f pusht … pose``);
+  ``inputs="block-frame"`` (``pose-block``, ours, stronger) gives it the push in the block's frame and
+  reads the pose change in it. The block's pose is fitted to the particles by correspondence with
+  their body-frame positions (`PoseModel.track`), so the same particles the planner tracks carry the
+  prediction.
 """
 
 from __future__ import annotations

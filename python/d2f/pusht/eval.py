@@ -11,9 +11,15 @@ Observation and flow modes are named in every result:
   the T's pose is registered to its segmented points (`d2f.pusht.observe.estimate_pose`, the
   renderer's segmentation standing in for SAM 2) and carries the T's particles; the particle model
   gets the freshly observed scene particles. Only the success test reads the simulator.
+* ``flow="dreamed"`` (the default): the 3D object flow extracted by `d2f.flow` from the Push-T dream
+  (`d2f.pusht.dream`: the T sliding and rotating to the goal, rendered from the task camera, tracked
+  by Lucas–Kanade and lifted with the dream's depth). The planner follows the flow's own points,
+  visible at frame 0: their block-frame positions come from the T's pose observed at the start, and
+  after every push they are carried by the T's observed pose (simulator's or registered) — standing
+  in for the paper's online CoTracker3 tracking of the same points.
 * ``flow="scripted-sim-state"`` (privileged): the 3D object flow is the T's particles carried along a
   straight-line pose interpolation from the initial to the goal pose (translation and shortest yaw
-  together), standing in for flow extracted from a dreamed video.
+  together), for fast ablations without perception.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ __all__ = ["INITIAL_STATES", "ablation_table", "prediction_error", "run_episode"
 
 INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
 OBSERVATIONS = ("sim-state", "rendered")
-FLOW = "scripted-sim-state"
+FLOWS = ("dreamed", "scripted-sim-state")
 
 
 def _transform(T, pts) -> np.ndarray:
@@ -64,14 +70,18 @@ def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarra
 
 def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
                 max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60,
-                observation: str = "sim-state") -> dict:
-    """One Push-T trial (flow ``scripted-sim-state``; observation ``sim-state`` or ``rendered``; see the
-    module doc)."""
+                observation: str = "rendered", flow: str = "dreamed", dreamed=None) -> dict:
+    """One Push-T trial (observation ``sim-state`` or ``rendered``, flow ``dreamed`` or
+    ``scripted-sim-state``; see the module doc). ``dreamed``: the `d2f.flow.ObjectFlow` of this initial
+    state when already extracted (`d2f.pusht.dream.dreamed_flow`); ``frames`` is the scripted flow's
+    length."""
     import d2f.sim
     from d2f.pusht.observe import estimate_pose, t_points
 
     if observation not in OBSERVATIONS:
         raise ValueError(f"expected observation in {OBSERVATIONS}, got {observation!r}")
+    if flow not in FLOWS:
+        raise ValueError(f"expected flow in {FLOWS}, got {flow!r}")
     rendered = observation == "rendered"
     shape = TShape.from_scene(scene)
     world = d2f.sim.World.from_scene(scene, seed=initial_state)
@@ -83,9 +93,20 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
 
     T0 = pose_now()
     obs = observe_particles(world, shape, seed=seed)
-    body = _transform(np.linalg.inv(T0), obs.xyz[obs.object])  # the T's particles in the block frame
-    body[:, 2] = np.clip(body[:, 2], 0.0, None)
-    flow, vis = scripted_flow(body, pose2d(T0), shape.goal, frames)
+    if flow == "dreamed":
+        if dreamed is None:
+            from d2f.pusht.dream import dreamed_flow
+
+            dreamed = dreamed_flow(initial_state, scene=scene)
+        keep = dreamed.visible[0]
+        if keep.sum() < 3:
+            raise ValueError(f"the dreamed flow of initial state {initial_state} has {int(keep.sum())} points at frame 0")
+        points, vis = np.asarray(dreamed.points)[:, keep], np.asarray(dreamed.visible)[:, keep]
+        body = _transform(np.linalg.inv(T0), points[0])  # the flow's points in the block frame
+    else:
+        body = _transform(np.linalg.inv(T0), obs.xyz[obs.object])  # the T's particles in the block frame
+        body[:, 2] = np.clip(body[:, 2], 0.0, None)
+        points, vis = scripted_flow(body, pose2d(T0), shape.goal, frames)
     if hasattr(model, "track"):
         model.track(body)
     rng = np.random.default_rng([initial_state, seed])
@@ -100,7 +121,7 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
             else:  # tracked like the T's
                 model.observe(_moved(obs, T @ np.linalg.inv(T0)))
         t = time.perf_counter()
-        step = plan_push(model, xyz, flow, vis, shape, body_points=body, r=r, lookahead=lookahead,
+        step = plan_push(model, xyz, points, vis, shape, body_points=body, r=r, lookahead=lookahead,
                          seed=int(rng.integers(2 ** 31)))
         plan_s += time.perf_counter() - t
         step.push.execute(world)
@@ -108,14 +129,17 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         res = world.success()
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2),
-            "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": FLOW}
+            "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": flow}
 
 
 def ablation_table(results: dict[str, list[dict]]) -> str:
     """A markdown table: one row per dynamics model over its trials."""
-    modes = sorted({r["observation"] for rs in results.values() for r in rs})
-    named = ", ".join(f"{m} (privileged)" if m == "sim-state" else m for m in modes)
-    lines = [f"Push-T dynamics ablation (observation: {named}; flow: {FLOW}, privileged)",
+    def named(key, privileged):
+        modes = sorted({r[key] for rs in results.values() for r in rs})
+        return ", ".join(f"{m} (privileged)" if m == privileged else m for m in modes)
+
+    lines = [f"Push-T dynamics ablation (observation: {named('observation', 'sim-state')}; "
+             f"flow: {named('flow', 'scripted-sim-state')})",
              "", "| dynamics | success | mean pushes | median pos err [cm] | median angle err [deg] | plan s/push |",
              "|---|---|---|---|---|---|"]
     for name, rs in results.items():

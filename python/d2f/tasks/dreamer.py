@@ -37,6 +37,7 @@ class DreamVideo(Video):
     standing in for the video-depth estimator of paper Sec. III-B (SpatialTrackerV2) offline."""
 
     depth: np.ndarray | None = None
+    masks: np.ndarray | None = None  # (T, H, W) bool: the task object in each frame, where the dreamer reports it
 
 
 def hand_body(gap: float, name: str = "hand") -> dict:
