@@ -50,6 +50,7 @@ bench: build
 	$(BUILD)/bench/bench_control
 	$(PY) bench/sim.py
 	$(PY) bench/flow.py
+	$(PY) bench/push_t.py
 
 clean:
 	rm -rf $(BUILD)

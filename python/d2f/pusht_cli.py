@@ -37,7 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="pose: the paper's block pose + push inputs; pose-block: ours, the push in the block's frame")
     t.add_argument("--data", default=DEFAULT_DATA)
     t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--epochs", type=int, default=None)
+    t.add_argument("--epochs", type=int, default=None, help="default: 300 (pose models), 30 (particle)")
+    t.add_argument("--width", type=int, default=32, help="particle model: feature width")
+    t.add_argument("--blocks", type=int, default=2, help="particle model: attention blocks")
     t.add_argument("--out", default=None, help="checkpoint path (default: the shipped checkpoint d2f/pusht/checkpoints/MODEL.pt)")
     t.set_defaults(func=train)
 
@@ -88,7 +90,10 @@ def train(args) -> int:
     else:
         from d2f.pusht.particle_model import ParticleModel
 
-        model = ParticleModel.train_on(data, seed=args.seed, epochs=args.epochs or 30, log=log)
+        if args.width < 4 or args.blocks < 1:
+            raise ValueError(f"expected --width >= 4 and --blocks >= 1, got {args.width}, {args.blocks}")
+        model = ParticleModel.train_on(data, seed=args.seed, epochs=args.epochs or 30, width=args.width,
+                                       blocks=args.blocks, log=log)
     model.meta.update({"command": _command(), "data": str(args.data), "data_meta": meta})
     model.save(out)
     sidecar = out.with_suffix(".json")

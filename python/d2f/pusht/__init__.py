@@ -7,16 +7,17 @@ random-shooting planner that follows the T's 3D object flow. Import explicitly:
 ``from d2f import pusht``. Importing it does not import torch; the learned models do.
 
 Reproduce the shipped checkpoints (``d2f/pusht/checkpoints/*.pt``, each with a .json sidecar holding
-its command, seed and the data's command) and the ablation:
+its command, seed and the data's command) and the ablation (`python/d2f/pusht/RESULTS.md`):
 
     d2f pusht collect --n 500 --seed 1000          # -> build/pusht/transitions.npz
-    d2f pusht train --model pose --seed 0
-    d2f pusht train --model pose-world --seed 0
-    d2f pusht train --model particle --seed 0 --epochs 8
-    d2f pusht eval --dynamics particle pose pose-world heuristic --trials 100 --out build/pusht/eval
+    d2f pusht train --model pose --seed 0          # the paper's pose model
+    d2f pusht train --model pose-block --seed 0    # ours: the push in the block's frame
+    d2f pusht train --model particle --seed 0 --epochs N
+    d2f eval --task push_t --dynamics particle pose pose-block heuristic --trials 100 --out build/pusht/eval
 
-The evaluation's observation and flow are privileged sim-state stand-ins, named in its table
-(see `d2f.pusht.eval`).
+The evaluation's flow is extracted from the Push-T dream (`d2f.pusht.dream`) and its observation is
+rendered (the T's pose registered to the four cameras' points) unless a privileged mode is asked
+for, which its table then names (see `d2f.pusht.eval`).
 """
 
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d

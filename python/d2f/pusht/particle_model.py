@@ -131,7 +131,7 @@ class ParticleModel(DynamicsModel):
         self._nbr = _neighbours(particles.xyz[keep], self.k)
         return self
 
-    def scene_displacement(self, pushes, chunk: int = 32) -> np.ndarray:
+    def scene_displacement(self, pushes, chunk: int = 16) -> np.ndarray:
         """(R, N, 3) predicted displacement [m] of every observed scene particle under each push."""
         import torch
 
