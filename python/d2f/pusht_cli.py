@@ -1,5 +1,6 @@
 """``d2f pusht``: the simulated Push-T domain (issue 7) — collect transitions, train a dynamics model,
-evaluate the dynamics ablation. Kept apart from ``d2f eval`` (the rigid-grasp tasks)."""
+score models on held-out transitions, evaluate the dynamics ablation (``d2f pusht eval`` is the same
+as ``d2f eval --task push_t``; both go through `run_ablation`)."""
 
 from __future__ import annotations
 

@@ -17,7 +17,6 @@ Every model predicts where the T-block's points go under a push:
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np

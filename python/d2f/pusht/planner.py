@@ -17,7 +17,7 @@ import numpy as np
 from d2f.plan import nearest_frame
 from d2f.pusht.dynamics import DynamicsModel, fit_pose2d
 from d2f.pusht.pushes import Push, sample_pushes
-from d2f.pusht.shape import TShape, pose2d
+from d2f.pusht.shape import TShape
 
 __all__ = ["LOOKAHEAD", "PushStep", "plan_push", "subgoal_index"]
 

@@ -347,7 +347,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                                         note="the thumb's nearest grasp had no working plan; the next nearest within 2 cm")
             world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
             driver.move_joints(q_pre)
-            q_grasp = driver.line(pre, G, q_pre, steps=6, duration=1.0)
+            driver.line(pre, G, q_pre, steps=6, duration=1.0)
             g = world.gripper_close(opts.grip_force, 0.6)
             driver.step(24)
             if world.gripper_width < 0.004:
