@@ -211,3 +211,56 @@ def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation:
         write_text_atomic(out / "results.json", json.dumps({"command": _command(), "results": results}, indent=1) + "\n")
         write_text_atomic(out / "table.md", table + "\n")
     return 0
+
+
+def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int, max_pushes: int, observation: str,
+            flow: str, checkpoint_dir=None, out, quiet: bool = False) -> int:
+    """One Push-T trial from scene seed ``initial_state`` (``d2f run --task push_t``): writes video.mp4 (the
+    dream; with the dreamed flow), flow.npz, rollout.mp4 (the front camera before and after every push)
+    and summary.json into ``out``; prints a one-line verdict. Returns 0 on success, 1 on failure."""
+    import time
+
+    import numpy as np
+
+    from d2f._atomic import write_text_atomic
+    from d2f.flow import write_video
+    from d2f.pusht.eval import run_episode
+
+    if initial_state < 0 or planner_seed < 0 or r < 1 or max_pushes < 1:
+        raise ValueError(f"expected --seed, --planner-seed >= 0 and --r, --max-pushes >= 1, got "
+                         f"{initial_state}, {planner_seed}, {r}, {max_pushes}")
+    model = load_model(dynamics, checkpoint_dir)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda m: None) if quiet else (lambda m: print(m, file=sys.stderr))
+    t0 = time.perf_counter()
+    flow_data = None
+    if flow == "dreamed":
+        from d2f.pusht.dream import dream_and_flow
+
+        say(f"[push_t seed {initial_state}] dreaming the video and extracting its flow ...")
+        video, flow_data = dream_and_flow(initial_state)
+        write_video(out / "video.mp4", video.frames, video.fps)
+        flow_data.save(out / "flow.npz")
+    frames = []
+
+    def record(world, step):
+        frames.append(world.render(world.camera("front")).rgb.copy())
+        if step is not None:
+            say(f"[push_t seed {initial_state}] push {len(frames) - 1}: cost {100 * step['cost']:.2f} cm, "
+                f"t* {step['t_star']} -> subgoal {step['subgoal']}")
+
+    res = run_episode(model, initial_state, planner_seed, r=r, max_pushes=max_pushes, observation=observation,
+                      flow=flow, dreamed=flow_data, on_push=record)
+    write_video(out / "rollout.mp4", np.stack(frames), 2.0)
+    summary = {"task": "push_t", "command": _command(), "dynamics": dynamics, "initial_state": initial_state,
+               "planner_seed": planner_seed, "r": r, "max_pushes": max_pushes, **{k: v for k, v in res.items() if k != "seed"},
+               "total_s": round(time.perf_counter() - t0, 2),
+               "artifacts": sorted(["rollout.mp4", "summary.json"] + (["video.mp4", "flow.npz"] if flow_data else []))}
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    head = "SUCCESS" if res["success"] else "FAILURE"
+    print(f"{head}: Push-T (seed {initial_state}, {dynamics} dynamics, {observation} observation, {flow} flow), "
+          f"{100 * res['position_error']:.1f} cm and {np.degrees(res['angle_error']):.1f} deg from the goal after "
+          f"{res['pushes']} pushes, {summary['total_s']:.1f} s")
+    print(f"artefacts in {out}: " + ", ".join(summary["artifacts"]))
+    return 0 if res["success"] else 1

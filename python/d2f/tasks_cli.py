@@ -13,11 +13,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Dream the task (sim dreamer) or read a video, extract the 3D object flow, choose a grasp, "
                                    "plan the rigid-grasp motion and execute it in Bullet; writes video.mp4, flow.npz, plan.npz, "
                                    "rollout.mp4 and summary.json into --out and prints a one-line verdict.")
-    p.add_argument("--task", required=True, choices=sorted(TASKS))
+    p.add_argument("--task", required=True, choices=sorted([*TASKS, "push_t"]))
     _common(p)
     p.add_argument("--video-generator", choices=["sim", "file"], default="sim")
     p.add_argument("--video", help="the video for --video-generator file (mp4, folder of frames, .npy)")
     p.add_argument("--out", required=True, help="output folder")
+    from d2f.pusht_cli import add_ablation_arguments
+
+    g = p.add_argument_group("Push-T (--task push_t; --seed is the scene seed, --frames/--num-points/--steps do not apply)")
+    add_ablation_arguments(g, trials=False)
+    g.add_argument("--planner-seed", type=int, default=0, help="the random shooting's seed")
     p.set_defaults(func=run)
 
     e = sub.add_parser("eval", help="N randomised trials of a task; a table in the paper's shape",
@@ -63,6 +68,19 @@ def verdict(s: dict) -> str:
 def run(args) -> int:
     from d2f.tasks.run import run_task
 
+    if args.task == "push_t":
+        from d2f.pusht_cli import run_one
+
+        if args.video_generator != "sim":
+            raise ValueError("--task push_t dreams its own video (the sim generator); --video-generator file is not supported")
+        dyn = args.dynamics or ["particle"]
+        if len(dyn) != 1:
+            raise ValueError(f"d2f run takes one --dynamics model, got {len(dyn)}")
+        return run_one(dyn[0], args.seed, planner_seed=args.planner_seed, r=args.r, max_pushes=args.max_pushes,
+                       observation=args.observation, flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out,
+                       quiet=args.quiet)
+    if args.dynamics is not None:
+        raise ValueError("--dynamics applies to --task push_t only")
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     s = run_task(args.task, args.seed, args.out, _options(args), log=log)
     print(verdict(s))

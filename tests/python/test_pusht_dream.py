@@ -86,3 +86,22 @@ def test_eval_task_push_t(tmp_path, capsys):
     assert "on its own" in capsys.readouterr().err
     assert main(["eval", "--task", "bread_in_bowl", "--dynamics", "pose", "--out", str(tmp_path)]) == 2
     assert "push_t only" in capsys.readouterr().err
+
+
+def test_run_task_push_t_writes_its_artefacts(tmp_path, capsys):
+    import json
+
+    from d2f.cli import main
+
+    rc = main(["run", "--task", "push_t", "--seed", "4", "--dynamics", "heuristic", "--r", "8", "--max-pushes", "2",
+               "--quiet", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert rc == (0 if s["success"] else 1) and ("SUCCESS" if s["success"] else "FAILURE") in out
+    assert s["initial_state"] == 4 and s["flow"] == "dreamed" and 1 <= s["pushes"] <= 2 == s["max_pushes"]
+    assert len(s["steps"]) == s["pushes"] and len(s["steps"][0]["push"]) == 5
+    assert 0 <= s["steps"][0]["t_star"] <= s["steps"][0]["subgoal"] < s["flow_frames"] == 81
+    for name in ("video.mp4", "flow.npz", "rollout.mp4"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert main(["run", "--task", "push_t", "--dynamics", "pose", "heuristic", "--out", str(tmp_path)]) == 2
+    assert "one --dynamics" in capsys.readouterr().err

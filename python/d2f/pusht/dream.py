@@ -25,7 +25,7 @@ import numpy as np
 
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
 
-__all__ = ["PushTDreamer", "boundary_points", "dreamed_flow", "finger_body"]
+__all__ = ["PushTDreamer", "boundary_points", "dream_and_flow", "dreamed_flow", "finger_body"]
 
 _SKIN = [0.86, 0.64, 0.52]
 _SKIN2 = [0.74, 0.52, 0.42]
@@ -184,6 +184,12 @@ def dreamed_flow(initial_state: int, *, scene: str | Path = "push_t", frames: in
                  num_points: int = 256, seed: int = 0):
     """The T's 3D object flow for the scene seed ``initial_state``: observe I0/D0 (robot hidden), dream
     the video, run `d2f.flow.extract_flow`. Returns the `d2f.flow.ObjectFlow` (robot frame)."""
+    return dream_and_flow(initial_state, scene=scene, frames=frames, camera=camera, num_points=num_points, seed=seed)[1]
+
+
+def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: int = 81, camera: str = "front",
+                   num_points: int = 256, seed: int = 0):
+    """(the dreamed `Video`, its `d2f.flow.ObjectFlow`); see `dreamed_flow`."""
     import d2f.sim
     from d2f.flow import Camera, FlowOptions, FlowStages, GivenMask, ProvidedDepth, extract_flow, make_inputs
 
@@ -204,4 +210,4 @@ def dreamed_flow(initial_state: int, *, scene: str | Path = "push_t", frames: in
     flow.provenance["video"] = video.provenance
     flow.provenance["mask"] = "given: the simulator's segmentation of I0 (the offline default localiser)"
     flow.provenance["part_masks"] = video.provenance["masks"]
-    return flow
+    return video, flow

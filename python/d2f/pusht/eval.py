@@ -70,11 +70,15 @@ def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarra
 
 def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
                 max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60,
-                observation: str = "rendered", flow: str = "dreamed", dreamed=None) -> dict:
+                observation: str = "rendered", flow: str = "dreamed", dreamed=None, on_push=None) -> dict:
     """One Push-T trial (observation ``sim-state`` or ``rendered``, flow ``dreamed`` or
     ``scripted-sim-state``; see the module doc). ``dreamed``: the `d2f.flow.ObjectFlow` of this initial
     state when already extracted (`d2f.pusht.dream.dreamed_flow`); ``frames`` is the scripted flow's
-    length."""
+    length; ``on_push(world, record)``, if given, is called before the first push (record None) and
+    after each push with that push's record.
+
+    Returns the outcome with ``steps``: per push its parameters, predicted cost [m], t*, subgoal frame
+    and the T's true pose (x, y, yaw) after it."""
     import d2f.sim
     from d2f.pusht.observe import estimate_pose, t_points
 
@@ -110,8 +114,10 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     if hasattr(model, "track"):
         model.track(body)
     rng = np.random.default_rng([initial_state, seed])
-    pushes, plan_s = 0, 0.0
+    pushes, plan_s, steps = 0, 0.0, []
     res = world.success()
+    if on_push is not None:
+        on_push(world, None)
     while not res.success and pushes < max_pushes:
         T = T0 if pushes == 0 else pose_now()
         xyz = _transform(T, body)  # the T's particles carried by its pose (simulator's or registered)
@@ -127,9 +133,15 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         step.push.execute(world)
         pushes += 1
         res = world.success()
+        steps.append({"push": [round(float(v), 5) for v in step.push.as_array()], "cost": round(step.cost, 5),
+                      "t_star": step.t_star, "subgoal": step.subgoal,
+                      "pose_after": [round(float(v), 5) for v in pose2d(np.asarray(world.body_pose("tblock")))]})
+        if on_push is not None:
+            on_push(world, steps[-1])
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2),
-            "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": flow}
+            "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": flow,
+            "flow_frames": int(points.shape[0]), "steps": steps}
 
 
 def ablation_table(results: dict[str, list[dict]]) -> str:
