@@ -214,10 +214,11 @@ def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation:
 
 
 def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int, max_pushes: int, observation: str,
-            flow: str, checkpoint_dir=None, out, quiet: bool = False) -> int:
+            flow: str, checkpoint_dir=None, out, quiet: bool = False, video: str | None = None) -> int:
     """One Push-T trial from scene seed ``initial_state`` (``d2f run --task push_t``): writes video.mp4 (the
-    dream; with the dreamed flow), flow.npz, rollout.mp4 (the front camera before and after every push)
-    and summary.json into ``out``; prints a one-line verdict. Returns 0 on success, 1 on failure."""
+    dream, or the given ``video`` file's frames; with the dreamed flow), flow.npz, rollout.mp4 (the front
+    camera before and after every push) and summary.json into ``out``; prints a one-line verdict.
+    Returns 0 on success, 1 on failure."""
     import time
 
     import numpy as np
@@ -229,6 +230,10 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     if initial_state < 0 or planner_seed < 0 or r < 1 or max_pushes < 1:
         raise ValueError(f"expected --seed, --planner-seed >= 0 and --r, --max-pushes >= 1, got "
                          f"{initial_state}, {planner_seed}, {r}, {max_pushes}")
+    if video is not None and flow != "dreamed":
+        raise ValueError("a --video gives the flow; it cannot go with --flow scripted-sim-state")
+    if video is not None and not Path(video).exists():
+        raise ValueError(f"no video at {video}")
     model = load_model(dynamics, checkpoint_dir)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -238,9 +243,14 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     if flow == "dreamed":
         from d2f.pusht.dream import dream_and_flow
 
-        say(f"[push_t seed {initial_state}] dreaming the video and extracting its flow ...")
-        video, flow_data = dream_and_flow(initial_state)
-        write_video(out / "video.mp4", video.frames, video.fps)
+        given = None
+        if video is not None:
+            from d2f.video import FileGenerator, prompt_for
+
+            given = FileGenerator(video).generate(prompt_for("push_t"), np.zeros((480, 640, 3), np.uint8))
+        say(f"[push_t seed {initial_state}] {'reading' if given else 'dreaming'} the video and extracting its flow ...")
+        clip, flow_data = dream_and_flow(initial_state, video=given)
+        write_video(out / "video.mp4", clip.frames, clip.fps)
         flow_data.save(out / "flow.npz")
     frames = []
 
@@ -253,13 +263,15 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     res = run_episode(model, initial_state, planner_seed, r=r, max_pushes=max_pushes, observation=observation,
                       flow=flow, dreamed=flow_data, on_push=record)
     write_video(out / "rollout.mp4", np.stack(frames), 2.0)
-    summary = {"task": "push_t", "command": _command(), "dynamics": dynamics, "initial_state": initial_state,
+    summary = {"task": "push_t", "command": _command(), "video": video or "sim dream", "dynamics": dynamics,
+               "initial_state": initial_state,
                "planner_seed": planner_seed, "r": r, "max_pushes": max_pushes, **{k: v for k, v in res.items() if k != "seed"},
                "total_s": round(time.perf_counter() - t0, 2),
                "artifacts": sorted(["rollout.mp4", "summary.json"] + (["video.mp4", "flow.npz"] if flow_data else []))}
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     head = "SUCCESS" if res["success"] else "FAILURE"
-    print(f"{head}: Push-T (seed {initial_state}, {dynamics} dynamics, {observation} observation, {flow} flow), "
+    source = f"flow from {video}" if video is not None else f"{flow} flow"
+    print(f"{head}: Push-T (seed {initial_state}, {dynamics} dynamics, {observation} observation, {source}), "
           f"{100 * res['position_error']:.1f} cm and {np.degrees(res['angle_error']):.1f} deg from the goal after "
           f"{res['pushes']} pushes, {summary['total_s']:.1f} s")
     print(f"artefacts in {out}: " + ", ".join(summary["artifacts"]))

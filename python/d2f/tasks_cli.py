@@ -71,14 +71,14 @@ def run(args) -> int:
     if args.task == "push_t":
         from d2f.pusht_cli import run_one
 
-        if args.video_generator != "sim":
-            raise ValueError("--task push_t dreams its own video (the sim generator); --video-generator file is not supported")
+        if args.video_generator == "file" and not args.video:
+            raise ValueError("the 'file' video generator needs --video PATH")
         dyn = args.dynamics or ["particle"]
         if len(dyn) != 1:
             raise ValueError(f"d2f run takes one --dynamics model, got {len(dyn)}")
         return run_one(dyn[0], args.seed, planner_seed=args.planner_seed, r=args.r, max_pushes=args.max_pushes,
                        observation=args.observation, flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out,
-                       quiet=args.quiet)
+                       quiet=args.quiet, video=args.video if args.video_generator == "file" else None)
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))

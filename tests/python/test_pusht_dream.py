@@ -105,3 +105,15 @@ def test_run_task_push_t_writes_its_artefacts(tmp_path, capsys):
         assert (tmp_path / name).stat().st_size > 0
     assert main(["run", "--task", "push_t", "--dynamics", "pose", "heuristic", "--out", str(tmp_path)]) == 2
     assert "one --dynamics" in capsys.readouterr().err
+    # the same task from a video file (here the dream as mp4): rigid-mode lifting, no depth video
+    again = tmp_path / "from_file"
+    main(["run", "--task", "push_t", "--seed", "4", "--dynamics", "heuristic", "--r", "8", "--max-pushes", "1",
+          "--video-generator", "file", "--video", str(tmp_path / "video.mp4"), "--quiet", "--out", str(again)])
+    assert f"flow from {tmp_path / 'video.mp4'}" in capsys.readouterr().out
+    from d2f.flow import ObjectFlow
+
+    f = ObjectFlow.load(again / "flow.npz")
+    assert f.provenance["backends"]["depth"]["backend"] == "rigid-pnp" and f.visible[0].sum() > 100
+    assert main(["run", "--task", "push_t", "--video-generator", "file", "--video", str(tmp_path / "none.mp4"),
+                 "--out", str(again)]) == 2
+    assert "no video at" in capsys.readouterr().err

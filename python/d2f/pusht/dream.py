@@ -188,8 +188,12 @@ def dreamed_flow(initial_state: int, *, scene: str | Path = "push_t", frames: in
 
 
 def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: int = 81, camera: str = "front",
-                   num_points: int = 256, seed: int = 0):
-    """(the dreamed `Video`, its `d2f.flow.ObjectFlow`); see `dreamed_flow`."""
+                   num_points: int = 256, seed: int = 0, video=None):
+    """(the `Video`, its `d2f.flow.ObjectFlow`) for the scene seed ``initial_state``; see `dreamed_flow`.
+
+    ``video``: a `d2f.video.Video` of the task from elsewhere (a video model, a file) to use instead of
+    the dream. Without a depth video its flow is lifted in rigid mode (PnP of the 2D tracks against
+    D0's points — the T is rigid) and there are no per-frame masks."""
     import d2f.sim
     from d2f.flow import Camera, FlowOptions, FlowStages, GivenMask, ProvidedDepth, extract_flow, make_inputs
 
@@ -200,14 +204,17 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
     mask = view.seg == world.segmentation_id("tblock")
     if not mask.any():
         raise ValueError(f"the T is not in camera {camera!r}'s view for scene seed {initial_state}")
-    dreamer = PushTDreamer(initial_state, frames=frames, camera=camera, scene=scene)
-    video = dreamer.generate("", view.rgb, dreamer.goal_image())
+    if video is None:
+        dreamer = PushTDreamer(initial_state, frames=frames, camera=camera, scene=scene)
+        video = dreamer.generate("", view.rgb, dreamer.goal_image())
+    depth = getattr(video, "depth", None)
+    masks = getattr(video, "masks", None)
     fcam = Camera(cam.width, cam.height, np.asarray(cam.K), np.asarray(cam.T_robot_cam))
     inputs = make_inputs(video.frames, view.rgb.copy(), view.depth.copy(), fcam, fps=video.fps,
-                         instruction=video.prompt, object_name="tblock", depth_video=video.depth)
-    stages = FlowStages(GivenMask(mask), depth=ProvidedDepth(video.depth), part_masks=video.masks)
+                         instruction=video.prompt, object_name="tblock", depth_video=depth)
+    stages = FlowStages(GivenMask(mask), depth=ProvidedDepth(depth) if depth is not None else "rigid", part_masks=masks)
     flow = extract_flow(inputs, stages, FlowOptions(n=num_points, seed=seed))
     flow.provenance["video"] = video.provenance
     flow.provenance["mask"] = "given: the simulator's segmentation of I0 (the offline default localiser)"
-    flow.provenance["part_masks"] = video.provenance["masks"]
+    flow.provenance["part_masks"] = video.provenance.get("masks", "none")
     return video, flow
