@@ -118,13 +118,21 @@ void bind_sim(py::module_& parent) {
       .def("__bool__", [](const TaskResult& r) { return r.success; })
       .def("__repr__", [](const TaskResult& r) { return std::string("TaskResult(success=") + (r.success ? "True" : "False") + ", '" + r.message + "')"; });
 
-  py::class_<WorldState>(m, "WorldState", "Full dynamic state of a World (opaque values); picklable.")
-      .def(py::init([](double time, std::vector<double> values) { return WorldState{time, std::move(values)}; }), py::arg("time"),
-           py::arg("values"))
+  py::class_<WorldState>(m, "WorldState", "Full dynamic state of a World (opaque values) and its world's layout "
+                                          "fingerprint (0: unknown, not checked); picklable.")
+      .def(py::init([](double time, std::vector<double> values, std::uint64_t layout) {
+             return WorldState{time, std::move(values), layout};
+           }),
+           py::arg("time"), py::arg("values"), py::arg("layout") = 0)
       .def_readonly("time", &WorldState::time)
+      .def_readonly("layout", &WorldState::layout)
       .def_property_readonly("values", [](const WorldState& s) { return Eigen::Map<const Eigen::VectorXd>(s.values.data(), static_cast<Eigen::Index>(s.values.size())); })
-      .def(py::pickle([](const WorldState& s) { return py::make_tuple(s.time, s.values); },
-                      [](py::tuple t) { return WorldState{t[0].cast<double>(), t[1].cast<std::vector<double>>()}; }));
+      .def(py::pickle([](const WorldState& s) { return py::make_tuple(s.time, s.values, s.layout); },
+                      [](py::tuple t) {
+                        if (t.size() != 2 && t.size() != 3) throw std::invalid_argument("WorldState: expected (time, values[, layout])");
+                        return WorldState{t[0].cast<double>(), t[1].cast<std::vector<double>>(),
+                                          t.size() == 3 ? t[2].cast<std::uint64_t>() : 0};
+                      }));
 
   py::class_<World>(m, "World",
                     "The Bullet world of a scene. Not thread-safe per instance.\n"

@@ -139,6 +139,10 @@ def test_save_restore_is_exact_and_picklable():
     np.testing.assert_array_equal(w.body_pose("tblock"), T)
     w.push(c_x=T[0, 3] - 0.25, c_y=T[1, 3], dir_x=1.0, dir_y=0.0, distance=0.2)
     np.testing.assert_array_equal(w.body_pose("tblock"), after)
+    assert pickle.loads(pickle.dumps(state)).layout == state.layout != 0
+    forged = sim.WorldState(state.time, np.asarray(state.values).tolist(), state.layout ^ 1)
+    with pytest.raises(ValueError, match="another structure"):
+        w.restore_state(forged)
 
 
 def test_long_calls_release_the_gil():

@@ -244,6 +244,27 @@ struct World::Impl {
   btAlignedObjectArray<btQuaternion> scratch_q;
   btAlignedObjectArray<btVector3> scratch_m;
 
+  // FNV-1a over the structure that fixes the state layout: labels, articulations' links, robot, pusher.
+  mutable std::uint64_t layout_hash = 0;
+  std::uint64_t layout() const {
+    if (layout_hash != 0) return layout_hash;
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&h](const std::string& str) {
+      for (unsigned char c : str) h = (h ^ c) * 1099511628211ull;
+      h = (h ^ 0xffu) * 1099511628211ull;  // separator
+    };
+    for (const auto& l : labels) mix(l);
+    mix(std::to_string(rigid.size()));
+    for (const auto& a : arts) {
+      mix(a.name);
+      for (const auto& l : a.link_names) mix(l);
+    }
+    mix(robot ? "robot" : "-");
+    mix(pusher ? "pusher" : "-");
+    layout_hash = h == 0 ? 1 : h;
+    return layout_hash;
+  }
+
   ~Impl() {
     world.reset();  // before the objects' broadphase and dispatcher go
     broadphase.reset();
@@ -1285,6 +1306,7 @@ WorldState World::save_state() const {
   const Impl& w = *impl_;
   WorldState s;
   s.time = w.time;
+  s.layout = w.layout();
   auto& v = s.values;
   v.push_back(static_cast<double>(w.steps));
   // Transforms as origin + full basis: a quaternion round trip would not be bit-exact.
@@ -1322,6 +1344,9 @@ WorldState World::save_state() const {
 
 void World::restore_state(const WorldState& s) {
   Impl& w = *impl_;
+  if (s.layout != 0 && s.layout != w.layout())
+    invalid("restore_state: the state was saved by a world of another structure (another scene: other bodies, "
+            "articulations or robot); restore it into a world built from the same scene file");
   const WorldState probe = save_state();
   if (s.values.size() != probe.values.size())
     invalid("restore_state: the state has " + std::to_string(s.values.size()) + " values, this world's has " +

@@ -367,6 +367,27 @@ TEST(SimPhysics, SaveRestoreCoversTheRobotAndArticulations) {
   EXPECT_DOUBLE_EQ(w.time(), 0.0);
   World other = load_world("push_t", 0);
   EXPECT_THROW(other.restore_state(s0), std::invalid_argument);
+  // another seed of the same scene has the same structure: its state restores (the sampled poses with it)
+  World seeded = load_world("open_drawer", 4);
+  EXPECT_EQ(seeded.save_state().layout, s0.layout);
+  seeded.restore_state(s0);
+  EXPECT_EQ(seeded.robot_q(), q0);
+  EXPECT_TRUE(seeded.link_pose("cabinet", "drawer").isApprox(w.link_pose("cabinet", "drawer"), 1e-12));
+}
+
+TEST(SimPhysics, RestoreRefusesAStateOfAnotherStructureOfTheSameSize) {
+  World w = load_world("push_t", 0);
+  WorldState s = w.save_state();
+  ASSERT_NE(s.layout, 0u);
+  s.layout ^= 1u;  // as if saved by a scene with other bodies but as many state values
+  try {
+    w.restore_state(s);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("another structure"), std::string::npos) << e.what();
+  }
+  s.layout = 0;  // unknown (a hand-built state): only the size is checked
+  w.restore_state(s);
 }
 
 TEST(SimPhysics, TrajectoryInputIsChecked) {

@@ -68,6 +68,9 @@ struct TaskResult {
 struct WorldState {
   double time = 0.0;
   std::vector<double> values;
+  /// Fingerprint of the world's structure (bodies, articulations and their links, robot, pusher) that
+  /// saved it; `restore_state` refuses a state with another one. 0: unknown, not checked.
+  std::uint64_t layout = 0;
 };
 
 /// Settings of `World::follow_trajectory`.
