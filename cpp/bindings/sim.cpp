@@ -8,6 +8,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -206,9 +207,25 @@ void bind_sim(py::module_& parent) {
            py::call_guard<py::gil_scoped_release>())
       .def("gripper_close", &World::gripper_close, py::arg("force") = 40.0, py::arg("duration") = 0.6,
            py::call_guard<py::gil_scoped_release>(), "Close with a force [N] per finger; grasping is by contact and friction.")
-      .def("push", &World::push, py::arg("c_x"), py::arg("c_y"), py::arg("dir_x"), py::arg("dir_y"), py::arg("distance"),
-           py::call_guard<py::gil_scoped_release>(),
-           "Push primitive (paper Sec. III-C): lower the pusher at (c_x, c_y), move it `distance` along (dir_x, dir_y), lift.")
+      .def("push",
+           [](World& w, double c_x, double c_y, double dir_x, double dir_y, double distance, const py::object& on_step,
+              int every) {
+             std::function<void()> hook;
+             if (!on_step.is_none()) {
+               if (!PyCallable_Check(on_step.ptr())) throw std::invalid_argument("push: on_step must be callable or None");
+               hook = [on_step]() {
+                 py::gil_scoped_acquire gil;
+                 on_step();
+               };
+             }
+             py::gil_scoped_release release;
+             return w.push(c_x, c_y, dir_x, dir_y, distance, hook, every);
+           },
+           py::arg("c_x"), py::arg("c_y"), py::arg("dir_x"), py::arg("dir_y"), py::arg("distance"),
+           py::arg("on_step") = py::none(), py::arg("every") = 8,
+           "Push primitive (paper Sec. III-C): lower the pusher at (c_x, c_y), move it `distance` along (dir_x, dir_y), lift.\n"
+           "on_step(): called every `every` steps while the pusher moves and once after it is parked (e.g. to render\n"
+           "the push); it must not step or change the world.")
       .def_property_readonly("cameras", &World::cameras)
       .def("camera", [](const World& w, const std::string& name) { return w.cameras()[w.camera_index(name)]; }, py::arg("name"))
       .def("render",

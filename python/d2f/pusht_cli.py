@@ -157,9 +157,10 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
         e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
     e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
     e.add_argument("--max-pushes", type=int, default=30)
-    e.add_argument("--observation", choices=["sim-state", "rendered"], default="rendered",
-                   help="rendered: the T's pose registered to the four cameras' points after every push; "
-                        "sim-state: privileged T pose tracking")
+    e.add_argument("--observation", choices=["rendered", "tracked", "sim-state"], default="rendered",
+                   help="rendered: the T's pose registered to the four cameras' points after every push; tracked: "
+                        "the flow's points tracked through every push in the task camera (the paper's way, slower); "
+                        "sim-state: privileged T pose")
     e.add_argument("--flow", choices=["dreamed", "scripted-sim-state"], default="dreamed",
                    help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: privileged")
     e.add_argument("--checkpoint-dir", default=None, help="learned models' checkpoints (default: the shipped ones)")

@@ -1092,8 +1092,10 @@ GripperResult World::gripper_close(double force, double duration) {
   return settle_gripper(duration);
 }
 
-PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, double distance) {
+PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, double distance,
+                       const std::function<void()>& on_step, int every) {
   Impl& w = *impl_;
+  if (on_step && every < 1) invalid("push: expected every >= 1 step between on_step calls, got " + std::to_string(every));
   if (!w.pusher && !w.scene.pusher.use_robot) invalid("the scene \"" + w.scene.name + "\" has no pusher (add a 'pusher:' section)");
   if (!std::isfinite(c_x) || !std::isfinite(c_y) || !std::isfinite(dir_x) || !std::isfinite(dir_y) || !std::isfinite(distance))
     invalid("push: c_x, c_y, direction and distance must be finite");
@@ -1102,7 +1104,10 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
   if (!(distance >= 0 && distance <= 2.0)) invalid("push: expected a distance in [0, 2] m, got " + std::to_string(distance));
   const PusherSpec& ps = w.scene.pusher;
   const Eigen::Vector3d d(dir_x / norm, dir_y / norm, 0.0);
-  if (ps.use_robot) return push_with_robot(c_x, c_y, d, distance);
+  if (ps.use_robot) {
+    if (on_step) invalid("push: on_step is not supported with the robot as the pusher");
+    return push_with_robot(c_x, c_y, d, distance);
+  }
   const double z_push = ps.height + ps.length / 2, z_hover = z_push + 0.1;
   auto at = [](const Eigen::Vector3d& p) {
     Pose T = Pose::Identity();
@@ -1134,6 +1139,18 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
   w.pusher_parked = false;
   w.place_pusher(at(start + Eigen::Vector3d(0, 0, 0.1)));
   const double v = ps.speed * timestep();
+  // A throwing hook leaves the world as it was before the push (nothing half-done).
+  auto call_hook = [&]() {
+    try {
+      on_step();
+    } catch (...) {
+      restore_state(before);
+      w.place_pusher(w.park_pose());
+      w.hidden[w.pusher_part] = true;
+      w.pusher_parked = true;
+      throw;
+    }
+  };
   // Piecewise-linear path: down, along the push, up.
   const std::vector<Eigen::Vector3d> path{start + Eigen::Vector3d(0, 0, 0.1), start, start + distance * d,
                                           start + distance * d + Eigen::Vector3d(0, 0, 0.1)};
@@ -1151,12 +1168,14 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
         result.status = ActionStatus::kUnstable;
         return result;
       }
+      if (on_step && result.steps % every == 0) call_hook();
     }
     if (leg == 2) result.distance = (p - start).dot(d);
   }
   w.place_pusher(w.park_pose());
   w.hidden[w.pusher_part] = true;
   w.pusher_parked = true;
+  if (on_step) call_hook();
   return result;
 }
 

@@ -7,6 +7,10 @@ Observation and flow modes are named in every result:
   rendered cameras, then after each push the T's are moved by the T's simulator pose — standing in
   for the paper's online CoTracker3 tracking lifted with depth (and for re-observing the scene the
   particle model takes as input).
+* ``observation="tracked"`` (the paper's way): the T's pose is registered once, at the start; during
+  every push the task camera is rendered at 30 fps, the flow's points are tracked through it and lifted
+  with the final depth, and the T's planar motion fitted to them carries the points
+  (`d2f.pusht.track`); the particle model gets freshly observed scene particles.
 * ``observation="rendered"``: after every push the scene is rendered again from the four cameras;
   the T's pose is registered to its segmented points (`d2f.pusht.observe.estimate_pose`, the
   renderer's segmentation standing in for SAM 2) and carries the T's particles; the particle model
@@ -36,7 +40,7 @@ from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
 __all__ = ["INITIAL_STATES", "ablation_table", "prediction_error", "run_episode", "scripted_flow"]
 
 INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
-OBSERVATIONS = ("sim-state", "rendered")
+OBSERVATIONS = ("sim-state", "rendered", "tracked")
 FLOWS = ("dreamed", "scripted-sim-state")
 
 
@@ -86,11 +90,11 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         raise ValueError(f"expected observation in {OBSERVATIONS}, got {observation!r}")
     if flow not in FLOWS:
         raise ValueError(f"expected flow in {FLOWS}, got {flow!r}")
-    rendered = observation == "rendered"
+    rendered = observation in ("rendered", "tracked")
     shape = TShape.from_scene(scene)
     world = d2f.sim.World.from_scene(scene, seed=initial_state)
 
-    def pose_now() -> np.ndarray:
+    def pose_now() -> np.ndarray:  # the initial pose, and after each push in the rendered/sim-state modes
         if rendered:
             return pose_from_2d(estimate_pose(t_points(world, shape), shape))
         return np.asarray(world.body_pose("tblock"))
@@ -115,22 +119,33 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         model.track(body)
     rng = np.random.default_rng([initial_state, seed])
     pushes, plan_s, steps = 0, 0.0, []
+    tracker, xyz, lost = None, _transform(T0, body), 0
+    if observation == "tracked":
+        from d2f.pusht.track import PushTracker
+
+        tracker = PushTracker(world)
     res = world.success()
     if on_push is not None:
         on_push(world, None)
     while not res.success and pushes < max_pushes:
-        T = T0 if pushes == 0 else pose_now()
-        xyz = _transform(T, body)  # the T's particles carried by its pose (simulator's or registered)
+        T = T0
+        if tracker is None and pushes > 0:
+            T = pose_now()
+            xyz = _transform(T, body)  # the T's points carried by its pose (simulator's or registered)
         if hasattr(model, "observe"):  # the particle model's view of the scene
             if rendered:
                 model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes))
-            else:  # tracked like the T's
+            else:  # moved like the T's points (privileged)
                 model.observe(_moved(obs, T @ np.linalg.inv(T0)))
         t = time.perf_counter()
         step = plan_push(model, xyz, points, vis, shape, body_points=body, r=r, lookahead=lookahead,
                          seed=int(rng.integers(2 ** 31)))
         plan_s += time.perf_counter() - t
-        step.push.execute(world)
+        if tracker is not None:
+            tr = tracker.push(step.push, xyz)
+            xyz, lost = tr.xyz, lost + (not tr.ok)
+        else:
+            step.push.execute(world)
         pushes += 1
         res = world.success()
         steps.append({"push": [round(float(v), 5) for v in step.push.as_array()], "cost": round(step.cost, 5),
@@ -141,7 +156,8 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2),
             "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": flow,
-            "flow_frames": int(points.shape[0]), "steps": steps}
+            "flow_frames": int(points.shape[0]), "steps": steps,
+            **({"tracking_failures": lost} if tracker is not None else {})}
 
 
 def ablation_table(results: dict[str, list[dict]]) -> str:

@@ -111,6 +111,25 @@ bodies:
   EXPECT_LT(moved.x(), 0.10) << moved.transpose();
   EXPECT_LT(std::abs(moved.y()), 0.015) << moved.transpose();
   EXPECT_EQ(w.push(3.0, 0.0, 1.0, 0.0, 0.1).status, ActionStatus::kUnreachable);
+  EXPECT_THROW(w.push(0.42, 0.0, 1.0, 0.0, 0.1, [] {}), std::invalid_argument);  // no step hook with the robot
+}
+
+TEST(SimPhysics, PushStepHookSeesThePushAndAThrowUndoesIt) {
+  World w = load_world("push_t", 0);
+  const Pose start = w.body_pose("tblock");
+  const Eigen::Vector3d c = position(start) - 0.2 * start.block<3, 1>(0, 0);
+  const Eigen::Vector3d d = start.block<3, 1>(0, 0);
+  std::vector<double> xs;  // the T's x along the push, as a camera would see it
+  const PushResult r = w.push(c.x(), c.y(), d.x(), d.y(), 0.15, [&] { xs.push_back(position(w.body_pose("tblock")).dot(d)); }, 8);
+  ASSERT_EQ(r.status, ActionStatus::kCompleted);
+  EXPECT_EQ(static_cast<int>(xs.size()), r.steps / 8 + 1);  // every 8th step, and once parked
+  EXPECT_GT(xs.back() - xs.front(), 0.05);
+  EXPECT_THROW(w.push(c.x(), c.y(), d.x(), d.y(), 0.15, [] {}, 0), std::invalid_argument);
+  const WorldState before = w.save_state();
+  int calls = 0;
+  EXPECT_THROW(w.push(c.x(), c.y(), d.x(), d.y(), 0.15, [&] { if (++calls == 5) throw std::runtime_error("stop"); }, 8),
+               std::runtime_error);
+  EXPECT_EQ(w.save_state().values, before.values);  // nothing half-done
 }
 
 TEST(SimPhysics, APushThatStartsInsideAnObjectIsBlocked) {

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -182,7 +183,12 @@ class World {
   /// (dir_x, dir_y) at the scene's pusher speed, then lifts it away. With `pusher: {body: robot}` the
   /// Franka does it: fingers closed, pointing down, tips at the pusher height, along an IK path.
   /// @throws std::invalid_argument if the scene has no pusher, the direction is zero, distance < 0 or NaN.
-  PushResult push(double c_x, double c_y, double dir_x, double dir_y, double distance);
+  /// `on_step`, if set, is called after every `every`-th simulation step while the pusher moves (and
+  /// once after it is parked), e.g. to render the push for tracking; it must not step or change the world.
+  /// If it throws, the world is restored to its state before the push and the exception propagates.
+  /// @throws std::invalid_argument also if `on_step` is set with `every` < 1 or with the robot as pusher.
+  PushResult push(double c_x, double c_y, double dir_x, double dir_y, double distance,
+                  const std::function<void()>& on_step = {}, int every = 8);
 
   // ---- cameras
   const std::vector<Camera>& cameras() const;
