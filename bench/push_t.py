@@ -64,6 +64,27 @@ def main() -> int:
     obs = observe_particles(world, shape, seed=0)
     t_obs, _ = _median_time(lambda: observe_particles(world, shape, seed=0), max(3, args.repeats // 3))
     t_reg, _ = _median_time(lambda: estimate_pose(t_points(world, shape), shape), max(3, args.repeats // 3))
+    from d2f.pusht import Push
+    from d2f.pusht.track import PushTracker
+
+    def tracked_push():  # a push simulated while the task camera is rendered at 30 fps and the points tracked
+        w = d2f.sim.World.from_scene("push_t", args.state)
+        p = sample_pushes(shape, pose2d(T0), 1, seed=int(rng.integers(1 << 30)))[0]
+        t = time.perf_counter()
+        PushTracker(w).push(Push.from_array(p), xyz)
+        return time.perf_counter() - t
+
+    def plain_push():
+        w = d2f.sim.World.from_scene("push_t", args.state)
+        p = sample_pushes(shape, pose2d(T0), 1, seed=int(rng.integers(1 << 30)))[0]
+        t = time.perf_counter()
+        Push.from_array(p).execute(w)
+        return time.perf_counter() - t
+
+    rng = np.random.default_rng(0)
+    t_tracked = float(np.median([tracked_push() for _ in range(5)]))
+    rng = np.random.default_rng(0)
+    t_plain = float(np.median([plain_push() for _ in range(5)]))
     cands = sample_pushes(shape, pose2d(T0), args.r, seed=0)
     t_sample, _ = _median_time(lambda: sample_pushes(shape, pose2d(T0), args.r, seed=0), args.repeats)
 
@@ -72,7 +93,9 @@ def main() -> int:
           f"{len(obs)} scene particles ({int(obs.object.sum())} on the T); medians of {args.repeats} steps")
     print(f"dreamed flow for one initial state (render 81 frames + d2f.flow): {t_flow:.2f} s, once per initial state")
     print(f"per push, observation: scene particles (4 cameras) {1000 * t_obs:.0f} ms, T pose registration "
-          f"{1000 * t_reg:.0f} ms; push sampling {1000 * t_sample:.1f} ms\n")
+          f"{1000 * t_reg:.0f} ms; push sampling {1000 * t_sample:.1f} ms")
+    print(f"per push, execution: simulated push {1000 * t_plain:.0f} ms; the same push tracked (30 fps renders + LK + "
+          f"lifting + fit, 'tracked' mode) {1000 * t_tracked:.0f} ms\n")
     print("| dynamics | candidates/s | predict r [ms] | plan_push [ms] | + observe (particle) [ms] | per push, rendered mode [ms] |")
     print("|---|---|---|---|---|---|")
     for name in ("heuristic", "pose", "pose-block", "particle"):
