@@ -16,8 +16,9 @@ its command, seed and the data's command) and the ablation (`python/d2f/pusht/RE
     d2f eval --task push_t --dynamics particle pose pose-block heuristic --trials 100 --out build/pusht/eval
 
 The evaluation's flow is extracted from the Push-T dream (`d2f.pusht.dream`) and its observation is
-rendered (the T's pose registered to the four cameras' points) unless a privileged mode is asked
-for, which its table then names (see `d2f.pusht.eval`).
+rendered (the T's pose registered to the four cameras' points) or tracked (the flow's points tracked
+through every push, `d2f.pusht.track`) unless a privileged mode is asked for, which its table then
+names (see `d2f.pusht.eval`).
 """
 
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d
