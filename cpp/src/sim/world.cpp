@@ -1124,6 +1124,8 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
       return 0;
     }
   };
+  // The world before the push, the pusher parked: what a failed push (unstable, or a throwing hook) returns to.
+  const WorldState before = save_state();
   for (const double z : {z_push, z_hover}) {
     w.place_pusher(at(Eigen::Vector3d(c_x, c_y, z)));
     Overlap cb;
@@ -1134,7 +1136,6 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
       return result;
     }
   }
-  const WorldState before = save_state();
   w.hidden[w.pusher_part] = false;
   w.pusher_parked = false;
   w.place_pusher(at(start + Eigen::Vector3d(0, 0, 0.1)));
@@ -1145,9 +1146,6 @@ PushResult World::push(double c_x, double c_y, double dir_x, double dir_y, doubl
       on_step();
     } catch (...) {
       restore_state(before);
-      w.place_pusher(w.park_pose());
-      w.hidden[w.pusher_part] = true;
-      w.pusher_parked = true;
       throw;
     }
   };
