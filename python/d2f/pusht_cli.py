@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 DEFAULT_DATA = "build/pusht/transitions.npz"
+DYNAMICS = ("heuristic", "pose", "pose-block", "particle")
 
 
 def _checkpoint_dir() -> Path:
@@ -45,8 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(func=train)
 
     s = ps.add_parser("score", help="held-out prediction error of each model on collected transitions")
-    s.add_argument("--dynamics", nargs="+", choices=["heuristic", "pose", "pose-block", "particle"],
-                   default=["heuristic", "pose", "pose-block", "particle"])
+    s.add_argument("--dynamics", nargs="+", choices=DYNAMICS, default=list(DYNAMICS))
     s.add_argument("--data", required=True, help="transitions not trained on, e.g. from `d2f pusht collect --seed 5000`")
     s.add_argument("--checkpoint-dir", default=None)
     s.set_defaults(func=score)
@@ -145,9 +145,6 @@ def evaluate(args) -> int:
                         flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet)
 
 
-DYNAMICS = ("heuristic", "pose", "pose-block", "particle")
-
-
 def add_ablation_arguments(e, *, trials: bool = True) -> None:
     """The dynamics ablation's options (shared by ``d2f pusht eval`` and ``d2f eval --task push_t``)."""
     e.add_argument("--dynamics", nargs="+", choices=DYNAMICS, default=None,
@@ -244,13 +241,10 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     if flow == "dreamed":
         from d2f.pusht.dream import dream_and_flow
 
-        given = None
-        if video is not None:
-            from d2f.video import FileGenerator, prompt_for
+        from d2f.video import FileGenerator
 
-            given = FileGenerator(video).generate(prompt_for("push_t"), np.zeros((480, 640, 3), np.uint8))
-        say(f"[push_t seed {initial_state}] {'reading' if given else 'dreaming'} the video and extracting its flow ...")
-        clip, flow_data = dream_and_flow(initial_state, video=given)
+        say(f"[push_t seed {initial_state}] {'reading' if video else 'dreaming'} the video and extracting its flow ...")
+        clip, flow_data = dream_and_flow(initial_state, generator=FileGenerator(video) if video is not None else None)
         write_video(out / "video.mp4", clip.frames, clip.fps)
         flow_data.save(out / "flow.npz")
     frames = []

@@ -7,6 +7,7 @@ import sys
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from d2f.pusht_cli import add_ablation_arguments
     from d2f.tasks.specs import TASKS
 
     p = sub.add_parser("run", help="one task end to end: dreamed video → flow → grasp → plan → Bullet → success",
@@ -18,8 +19,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--video-generator", choices=["sim", "file"], default="sim")
     p.add_argument("--video", help="the video for --video-generator file (mp4, folder of frames, .npy)")
     p.add_argument("--out", required=True, help="output folder")
-    from d2f.pusht_cli import add_ablation_arguments
-
     g = p.add_argument_group("Push-T (--task push_t; --seed is the scene seed, --frames/--num-points/--steps do not apply)")
     add_ablation_arguments(g, trials=False)
     g.add_argument("--planner-seed", type=int, default=0, help="the random shooting's seed")
@@ -35,8 +34,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     _common(e)
     e.add_argument("--out", required=True, help="output folder")
     e.add_argument("--artifacts", action="store_true", help="also write each trial's videos, flow and plan")
-    from d2f.pusht_cli import add_ablation_arguments
-
     add_ablation_arguments(e.add_argument_group("Push-T (--task push_t)"), trials=False)
     e.set_defaults(func=evaluate)
 

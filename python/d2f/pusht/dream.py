@@ -17,8 +17,6 @@ under half of its texture's 1 cm checker period, which the tracker needs.
 
 from __future__ import annotations
 
-import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +33,9 @@ FINGER_RADIUS = 0.009
 
 def _hide_robot(world) -> None:
     """The robot out of the picture (paper Sec. III-B), when the scene has one; the pusher likewise."""
-    for name in ("robot", "pusher"):
-        if name in world.segmentation_labels:
-            world.set_visible(name, False)
+    from d2f.tasks.dreamer import hide
+
+    hide(world, "robot", "pusher")
 
 
 def finger_body(radius: float = FINGER_RADIUS, name: str = "finger") -> dict:
@@ -105,16 +103,10 @@ class PushTDreamer:
         self.shape = TShape.from_scene(scene)
 
     def _world(self):
-        import d2f.sim
-        from d2f.tasks.dreamer import compose_scene
+        from d2f.tasks.dreamer import dream_world
 
-        original = d2f.sim.World.from_scene(self.scene, self.seed)
-        scene = compose_scene(d2f.sim.scene_path(self.scene), original, finger_body())
-        with tempfile.TemporaryDirectory(prefix="d2f-dream-") as tmp:
-            path = Path(tmp) / "dream.yaml"
-            path.write_text(json.dumps(scene))  # JSON is YAML
-            world = d2f.sim.World.from_scene(path, self.seed)
-        _hide_robot(world)
+        world = dream_world(self.scene, self.seed, finger_body())[1]
+        _hide_robot(world)  # the pusher too
         return world
 
     def poses(self, start) -> np.ndarray:
@@ -188,14 +180,16 @@ def dreamed_flow(initial_state: int, *, scene: str | Path = "push_t", frames: in
 
 
 def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: int = 81, camera: str = "front",
-                   num_points: int = 256, seed: int = 0, video=None):
+                   num_points: int = 256, seed: int = 0, generator=None):
     """(the `Video`, its `d2f.flow.ObjectFlow`) for the scene seed ``initial_state``; see `dreamed_flow`.
 
-    ``video``: a `d2f.video.Video` of the task from elsewhere (a video model, a file) to use instead of
-    the dream. Without a depth video its flow is lifted in rigid mode (PnP of the 2D tracks against
-    D0's points — the T is rigid) and there are no per-frame masks."""
+    ``generator``: a `d2f.video.VideoGenerator` (e.g. `d2f.video.FileGenerator`) to take the video from
+    instead of the dream; it gets the prompt, I0 and the goal image. Without a depth video its flow is
+    lifted in rigid mode (PnP of the 2D tracks against D0's points — the T is rigid) and there are no
+    per-frame masks."""
     import d2f.sim
     from d2f.flow import Camera, FlowOptions, FlowStages, GivenMask, ProvidedDepth, extract_flow, make_inputs
+    from d2f.video import prompt_for
 
     world = d2f.sim.World.from_scene(scene, initial_state)
     _hide_robot(world)
@@ -204,9 +198,8 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
     mask = view.seg == world.segmentation_id("tblock")
     if not mask.any():
         raise ValueError(f"the T is not in camera {camera!r}'s view for scene seed {initial_state}")
-    if video is None:
-        dreamer = PushTDreamer(initial_state, frames=frames, camera=camera, scene=scene)
-        video = dreamer.generate("", view.rgb, dreamer.goal_image())
+    dreamer = PushTDreamer(initial_state, frames=frames, camera=camera, scene=scene)
+    video = (generator or dreamer).generate(prompt_for("push_t"), view.rgb, dreamer.goal_image())
     depth = getattr(video, "depth", None)
     masks = getattr(video, "masks", None)
     fcam = Camera(cam.width, cam.height, np.asarray(cam.K), np.asarray(cam.T_robot_cam))

@@ -24,7 +24,7 @@ import numpy as np
 from d2f.tasks.specs import TaskSpec, handle_position, task_spec
 from d2f.video import Video, prompt_for
 
-__all__ = ["DreamVideo", "SimDreamer", "hand_body"]
+__all__ = ["DreamVideo", "SimDreamer", "dream_world", "hand_body", "hide"]
 
 _SKIN = [0.86, 0.64, 0.52]
 _SKIN2 = [0.74, 0.52, 0.42]
@@ -96,6 +96,31 @@ def compose_scene(source_yaml: Path, world, hand: dict) -> dict:
     return scene
 
 
+def dream_world(scene, seed: int, body: dict):
+    """(the scene's world at ``seed``, its copy for the dream): the copy is `compose_scene` of it with
+    ``body`` added, built from a temporary file, the robot hidden when the scene has one."""
+    import json
+
+    import d2f.sim
+
+    original = d2f.sim.World.from_scene(scene, seed)
+    composed = compose_scene(d2f.sim.scene_path(scene), original, body)
+    with tempfile.TemporaryDirectory(prefix="d2f-dream-") as tmp:
+        path = Path(tmp) / "dream.yaml"
+        path.write_text(json.dumps(composed))  # JSON is YAML
+        world = d2f.sim.World.from_scene(path, seed)
+    hide(world, "robot")
+    return original, world
+
+
+def hide(world, *names: str) -> None:
+    """Hides the named objects the world has (a body, or a group such as "robot" of "robot/<link>")."""
+    labels = list(world.segmentation_labels)
+    for name in names:
+        if any(label == name or label.startswith(name + "/") for label in labels):
+            world.set_visible(name, False)
+
+
 def _smooth(u):
     """Minimum-jerk time scaling on [0, 1]."""
     u = np.clip(u, 0.0, 1.0)
@@ -138,19 +163,8 @@ class SimDreamer:
 
     # --- the copy of the scene ------------------------------------------------------------------
     def _world(self):
-        import d2f.sim
-
-        original = d2f.sim.World.from_scene(self.scene, self.seed)
         gap = self.spec.hand_width if self.spec.kind == "rigid" else self.spec.handle_width
-        scene = compose_scene(d2f.sim.scene_path(self.scene), original, hand_body(gap))
-        import json
-
-        with tempfile.TemporaryDirectory(prefix="d2f-dream-") as tmp:
-            path = Path(tmp) / "dream.yaml"
-            path.write_text(json.dumps(scene))  # JSON is YAML
-            world = d2f.sim.World.from_scene(path, self.seed)
-        world.set_visible("robot", False)
-        return original, world
+        return dream_world(self.scene, self.seed, hand_body(gap))
 
     # --- scripts: per frame, the hand's pinch pose and the object's state -------------------------
     def _script_rigid(self, world):
