@@ -57,6 +57,11 @@ class Camera:
 
     # --- construction and I/O -------------------------------------------------------------------
     @classmethod
+    def of(cls, camera) -> "Camera":
+        """From any object with ``width``, ``height``, ``K`` and ``T_robot_cam`` (e.g. a `d2f.sim` camera)."""
+        return cls(camera.width, camera.height, np.asarray(camera.K), np.asarray(camera.T_robot_cam))
+
+    @classmethod
     def from_dict(cls, d: dict) -> "Camera":
         if not isinstance(d, dict):
             raise ValueError(f"expected a camera object {{width, height, K, T_robot_cam}}, got {type(d).__name__}")

@@ -202,7 +202,7 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
     video = (generator or dreamer).generate(prompt_for("push_t"), view.rgb, dreamer.goal_image())
     depth = getattr(video, "depth", None)
     masks = getattr(video, "masks", None)
-    fcam = Camera(cam.width, cam.height, np.asarray(cam.K), np.asarray(cam.T_robot_cam))
+    fcam = Camera.of(cam)
     inputs = make_inputs(video.frames, view.rgb.copy(), view.depth.copy(), fcam, fps=video.fps,
                          instruction=video.prompt, object_name="tblock", depth_video=depth)
     stages = FlowStages(GivenMask(mask), depth=ProvidedDepth(depth) if depth is not None else "rigid", part_masks=masks)

@@ -58,7 +58,7 @@ class PushTracker:
                              f"{every}, {occlusion_m}, {inlier_m}, {min_points}")
         self.world, self.every = world, int(every)
         self.cam = world.camera(camera)
-        self.camera = Camera(self.cam.width, self.cam.height, np.asarray(self.cam.K), np.asarray(self.cam.T_robot_cam))
+        self.camera = Camera.of(self.cam)
         self.body_id = world.segmentation_id(body)
         self.tracker = tracker or LucasKanade()
         self.occlusion_m, self.inlier_m, self.min_points = float(occlusion_m), float(inlier_m), int(min_points)

@@ -240,7 +240,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         view = world.render(cam)
         world.set_visible("robot", True)
         rgb0, depth0 = view.rgb.copy(), view.depth.copy()
-        fcam = Camera(cam.width, cam.height, np.asarray(cam.K), np.asarray(cam.T_robot_cam))
+        fcam = Camera.of(cam)
         T_base = np.asarray(world.robot_base_pose)
 
         with stage("video"):
