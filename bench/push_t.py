@@ -67,24 +67,22 @@ def main() -> int:
     from d2f.pusht import Push
     from d2f.pusht.track import PushTracker
 
-    def tracked_push():  # a push simulated while the task camera is rendered at 30 fps and the points tracked
+    def one_push(tracked: bool, rng) -> float:
+        """Seconds for a random push from the initial state, simulated alone or tracked (the task camera
+        rendered at 30 fps, LK, lifting, fit: the 'tracked' mode)."""
         w = d2f.sim.World.from_scene("push_t", args.state)
-        p = sample_pushes(shape, pose2d(T0), 1, seed=int(rng.integers(1 << 30)))[0]
+        p = Push.from_array(sample_pushes(shape, pose2d(T0), 1, seed=int(rng.integers(1 << 30)))[0])
         t = time.perf_counter()
-        PushTracker(w).push(Push.from_array(p), xyz)
-        return time.perf_counter() - t
-
-    def plain_push():
-        w = d2f.sim.World.from_scene("push_t", args.state)
-        p = sample_pushes(shape, pose2d(T0), 1, seed=int(rng.integers(1 << 30)))[0]
-        t = time.perf_counter()
-        Push.from_array(p).execute(w)
+        if tracked:
+            PushTracker(w).push(p, xyz)
+        else:
+            p.execute(w)
         return time.perf_counter() - t
 
     rng = np.random.default_rng(0)
-    t_tracked = float(np.median([tracked_push() for _ in range(5)]))
+    t_tracked = float(np.median([one_push(True, rng) for _ in range(5)]))
     rng = np.random.default_rng(0)
-    t_plain = float(np.median([plain_push() for _ in range(5)]))
+    t_plain = float(np.median([one_push(False, rng) for _ in range(5)]))
     cands = sample_pushes(shape, pose2d(T0), args.r, seed=0)
     t_sample, _ = _median_time(lambda: sample_pushes(shape, pose2d(T0), args.r, seed=0), args.repeats)
 
