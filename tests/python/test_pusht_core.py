@@ -25,7 +25,7 @@ def world() -> d2f.sim.World:
 
 def test_particles_one_per_occupied_cube_and_14_features(world, shape):
     p = pusht.observe_particles(world, shape, seed=5)
-    fused = d2f.sim.fused_point_cloud(world, stride=2)
+    fused = d2f.sim.fused_point_cloud(world, stride=2, segmentation=True)
     inside = fused["points"][cloud.crop_box(fused["points"], shape.platform_lower, shape.platform_upper)]
     cubes = {tuple(k) for k in np.floor(inside / 0.015).astype(int)}
     kept = {tuple(k) for k in np.floor(p.xyz / 0.015).astype(int)}

@@ -83,7 +83,7 @@ def test_backprojected_tblock_points_are_on_the_block(push_t: sim.World):
 
 
 def test_fused_point_cloud_of_four_cameras(push_t: sim.World):
-    cloud = sim.fused_point_cloud(push_t, stride=4)
+    cloud = sim.fused_point_cloud(push_t, stride=4, segmentation=True)
     n = len(cloud["points"])
     assert cloud["points"].shape == (n, 3) and cloud["colors"].shape == (n, 3) and cloud["seg"].shape == (n,)
     assert cloud["points"].flags.c_contiguous

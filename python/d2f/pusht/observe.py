@@ -22,7 +22,7 @@ def t_points(world, shape: TShape, *, stride: int = 2, body: str = "tblock") -> 
     """(N,3) fused camera points labelled as the T, on the platform, thinned to 3 mm voxels."""
     from d2f.sim import fused_point_cloud
 
-    fused = fused_point_cloud(world, stride=stride)
+    fused = fused_point_cloud(world, stride=stride, segmentation=True)
     pts = fused["points"][fused["seg"] == world.segmentation_id(body)]
     pts = pts[cloud.crop_box(np.ascontiguousarray(pts), shape.platform_lower, shape.platform_upper)]
     if len(pts) < 20:

@@ -69,7 +69,7 @@ def observe_particles(world, shape: TShape | None = None, *, cameras=None, voxel
         raise ValueError(f"expected voxel > 0, got {voxel}")
     shape = TShape.from_scene(world.scene_name) if shape is None and hasattr(world, "scene_name") and world.scene_name.endswith(".yaml") else shape
     shape = TShape.from_scene("push_t") if shape is None else shape
-    fused = fused_point_cloud(world, cameras, stride=stride)
+    fused = fused_point_cloud(world, cameras, stride=stride, segmentation=True)
     pts = fused["points"]
     keep = np.asarray(cloud.crop_box(pts, shape.platform_lower, shape.platform_upper), dtype=np.int64)
     if len(keep) == 0:

@@ -126,10 +126,12 @@ def backproject(depth: np.ndarray, camera: Camera, stride: int = 1) -> tuple[np.
     return points, np.stack([u, v], axis=1)
 
 
-def fused_point_cloud(world: World, cameras: list[str] | None = None, stride: int = 2) -> dict[str, np.ndarray]:
+def fused_point_cloud(world: World, cameras: list[str] | None = None, stride: int = 2, *,
+                      segmentation: bool = False) -> dict[str, np.ndarray]:
     """Renders several cameras and fuses their points in the robot frame (paper appendix, Push-T:
-    four virtual cameras combined into one cloud). Returns ``points`` (N,3), ``colors`` (N,3) uint8 and
-    ``seg`` (N,) segmentation ids.
+    four virtual cameras combined into one cloud). Returns ``points`` (N,3) and ``colors`` (N,3)
+    uint8 — what the cameras give — and, with ``segmentation``, ``seg`` (N,) segmentation ids:
+    simulator truth, for the dreamer, the judge and data collection only (`d2f.sim.oracle`).
     """
     names = [c.name for c in world.cameras] if cameras is None else list(cameras)
     if not names:
@@ -141,5 +143,9 @@ def fused_point_cloud(world: World, cameras: list[str] | None = None, stride: in
         p, uv = backproject(view.depth, cam, stride)
         pts.append(p)
         cols.append(view.rgb[uv[:, 1], uv[:, 0]])
-        segs.append(view.seg[uv[:, 1], uv[:, 0]])
-    return {"points": np.concatenate(pts), "colors": np.concatenate(cols), "seg": np.concatenate(segs)}
+        if segmentation:
+            segs.append(view.seg[uv[:, 1], uv[:, 0]])
+    out = {"points": np.concatenate(pts), "colors": np.concatenate(cols)}
+    if segmentation:
+        out["seg"] = np.concatenate(segs)
+    return out
