@@ -42,8 +42,8 @@ d2f_require(BULLET_FOUND "Bullet physics" "libbullet-dev libbullet-extras-dev")
 find_package(yaml-cpp QUIET)
 d2f_require(yaml-cpp_FOUND "yaml-cpp (scene files)" libyaml-cpp-dev)
 
-find_package(PCL 1.10 QUIET COMPONENTS common kdtree search features filters)
-d2f_require(PCL_FOUND "PCL (common, kdtree, search, features, filters)" libpcl-dev)
+find_package(PCL 1.10 QUIET COMPONENTS common kdtree search features filters sample_consensus segmentation)
+d2f_require(PCL_FOUND "PCL (common, kdtree, search, features, filters, sample_consensus, segmentation)" libpcl-dev)
 
 if(D2F_BUILD_TESTS)
   find_package(GTest QUIET)

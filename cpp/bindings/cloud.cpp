@@ -1,5 +1,6 @@
 // Bindings of d2f::cloud (conversions only). Batch cloud work releases the GIL.
 #include <d2f/cloud/grasp.hpp>
+#include <d2f/cloud/plane.hpp>
 #include <d2f/cloud/points.hpp>
 
 #include <pybind11/eigen.h>
@@ -39,6 +40,28 @@ void bind_cloud(py::module_& m) {
         py::call_guard<py::gil_scoped_release>(), "Indices kept by statistical outlier removal.");
   m.def("estimate_normals", &cloud::estimate_normals, py::arg("points"), py::arg("k"), py::arg("viewpoint"),
         py::call_guard<py::gil_scoped_release>(), "(N, 3) unit normals by PCA over k neighbours, facing viewpoint.");
+
+  py::class_<cloud::PlaneFit>(m, "PlaneFit", "A plane normal . p + offset = 0 and its inliers; no plane: inliers empty.")
+      .def_readonly("normal", &cloud::PlaneFit::normal, "(3) unit normal; zero when no plane was found")
+      .def_readonly("offset", &cloud::PlaneFit::offset, "[m], normal . p + offset = 0")
+      .def_property_readonly(
+          "inliers", [](const cloud::PlaneFit& f) {
+            return Eigen::VectorXi::Map(f.inliers.data(), static_cast<Eigen::Index>(f.inliers.size()))
+                .cast<std::int64_t>()
+                .eval();
+          },
+          "(M,) indices of the inliers, ascending; empty when no plane was found")
+      .def_readonly("rms", &cloud::PlaneFit::rms, "[m] RMS distance of the inliers to the plane")
+      .def("__repr__", [](const cloud::PlaneFit& f) {
+        return "PlaneFit(normal=[" + std::to_string(f.normal.x()) + ", " + std::to_string(f.normal.y()) + ", " +
+               std::to_string(f.normal.z()) + "], offset=" + std::to_string(f.offset) +
+               ", inliers=" + std::to_string(f.inliers.size()) + ", rms=" + std::to_string(f.rms) + ")";
+      });
+  m.def("fit_plane", &cloud::fit_plane, py::arg("points"), py::arg("distance_threshold"), py::arg("max_iterations"),
+        py::arg("seed"), py::arg("axis") = Eigen::Vector3d::Zero().eval(), py::arg("max_angle") = 0.0,
+        py::call_guard<py::gil_scoped_release>(),
+        "RANSAC plane (PCL), refit by least squares on its inliers; with a non-zero axis only normals within "
+        "max_angle [rad] of +-axis. Deterministic for a seed.");
 
   py::enum_<cloud::GraspView>(m, "GraspView")
       .value("camera", cloud::GraspView::kCamera)

@@ -11,14 +11,17 @@ import numpy as np
 
 from d2f import _core
 from d2f._options import make_options
-from d2f._core import GraspCandidate, GraspOptions, GraspView, crop_box, estimate_normals, knn, remove_outliers
+from d2f._core import (GraspCandidate, GraspOptions, GraspView, PlaneFit, crop_box, estimate_normals, knn,
+                       remove_outliers)
 
 __all__ = [
     "GraspCandidate",
     "GraspOptions",
     "GraspView",
+    "PlaneFit",
     "crop_box",
     "estimate_normals",
+    "fit_plane",
     "grasp_candidates",
     "knn",
     "remove_outliers",
@@ -36,6 +39,26 @@ def _points(a, name: str) -> np.ndarray:
 def voxel_downsample(points, voxel: float = 0.015, seed: int = 0) -> np.ndarray:
     """Indices of one random point per occupied cube of side ``voxel`` [m] (paper: 1.5 cm)."""
     return np.asarray(_core.voxel_downsample(_points(points, "points"), voxel, seed), dtype=np.int64)
+
+
+def fit_plane(points, distance_threshold: float = 0.005, max_iterations: int = 1000, seed: int = 0,
+              axis=None, max_angle_deg: float = 15.0) -> PlaneFit:
+    """The plane ``normal . p + offset = 0`` with the most ``points`` within ``distance_threshold`` [m],
+    by RANSAC (PCL) over at most ``max_iterations`` samples, refit by least squares on its inliers;
+    deterministic for a ``seed``. With an ``axis`` (3,), only planes whose normal lies within
+    ``max_angle_deg`` of ±axis count (the table for ``axis=(0, 0, 1)``, even beside a larger wall), and
+    the normal points along the axis; without one it points towards +z (ties: +x). Returns a `PlaneFit`
+    (``normal`` (3,), ``offset`` [m], ``inliers`` (M,) ascending, ``rms`` [m]); no plane found gives
+    empty ``inliers``."""
+    points = _points(points, "points")
+    if axis is None:
+        axis = np.zeros(3)
+    else:
+        axis = np.asarray(axis, dtype=np.float64)
+        if axis.shape != (3,):
+            raise ValueError(f"expected axis of shape (3,), got {axis.shape}")
+    return _core.fit_plane(points, distance_threshold, max_iterations, seed, axis=axis,
+                           max_angle=float(np.radians(max_angle_deg)))
 
 
 def grasp_candidates(points, normals=None, *, camera_position, obstacles=None, k_normals: int = 15,

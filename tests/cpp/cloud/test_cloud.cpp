@@ -1,14 +1,18 @@
 // Point-cloud processing and grasp candidates, on clouds with known geometry.
 #include <d2f/cloud/grasp.hpp>
+#include <d2f/cloud/plane.hpp>
 #include <d2f/cloud/points.hpp>
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
 
 namespace d2f {
@@ -85,6 +89,169 @@ TEST(Cloud, NormalsOfAPlaneFaceTheViewpoint) {
   for (int i = 0; i < 400; ++i) EXPECT_GT(n(i, 2), 0.999);
   const Points m = cloud::estimate_normals(p, 12, Eigen::Vector3d(0.0, 0.0, -1.0));
   for (int i = 0; i < 400; ++i) EXPECT_LT(m(i, 2), -0.999);
+}
+
+// A tilted plane normal·p + offset = 0 seen from 0.7 m: `inliers` points within ±noise [m] of it
+// (uniform, so every one lies within any threshold above noise), then `outliers` points uniform in a
+// box around it, shuffled in among them. `is_inlier` marks the plane's points.
+struct PlaneScene {
+  Points points;
+  std::vector<bool> is_inlier;
+  Eigen::Vector3d normal;
+  double offset;
+};
+
+PlaneScene tilted_plane(int inliers, int outliers, double noise, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  PlaneScene s;
+  s.normal = Eigen::Vector3d(0.25, -0.35, 1.0).normalized();  // about 23° from +z
+  const Eigen::Vector3d on(0.05, -0.02, 0.7);
+  s.offset = -s.normal.dot(on);
+  const Eigen::Vector3d a = s.normal.unitOrthogonal(), b = s.normal.cross(a);
+  std::vector<std::pair<Eigen::Vector3d, bool>> all;
+  for (int i = 0; i < inliers; ++i) all.emplace_back(on + 0.3 * u(rng) * a + 0.3 * u(rng) * b + noise * u(rng) * s.normal, true);
+  for (int i = 0; i < outliers; ++i) all.emplace_back(on + Eigen::Vector3d(0.4 * u(rng), 0.4 * u(rng), 0.4 * u(rng)), false);
+  std::shuffle(all.begin(), all.end(), rng);
+  s.points.resize(static_cast<Eigen::Index>(all.size()), 3);
+  for (size_t i = 0; i < all.size(); ++i) {
+    s.points.row(static_cast<Eigen::Index>(i)) = all[i].first.transpose();
+    s.is_inlier.push_back(all[i].second);
+  }
+  return s;
+}
+
+double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+TEST(Plane, TiltedPlaneWithNoiseAndFortyPercentOutliers) {
+  const double threshold = 0.005;
+  const PlaneScene s = tilted_plane(600, 400, 0.0015, 11);
+  const cloud::PlaneFit fit = cloud::fit_plane(s.points, threshold, 1000, 0);
+  EXPECT_NEAR(fit.normal.norm(), 1.0, 1e-12);
+  EXPECT_LT(angle_between(fit.normal, s.normal), 0.5 * M_PI / 180) << fit.normal.transpose();  // +z side: unflipped
+  EXPECT_NEAR(fit.offset, s.offset, 0.001);
+  EXPECT_TRUE(std::is_sorted(fit.inliers.begin(), fit.inliers.end()));
+  const std::set<int> found(fit.inliers.begin(), fit.inliers.end());
+  EXPECT_EQ(found.size(), fit.inliers.size());
+  double sum = 0.0;
+  for (int i = 0; i < s.points.rows(); ++i) {
+    const double d = s.points.row(i).dot(fit.normal) + fit.offset;
+    if (s.is_inlier[i]) EXPECT_EQ(found.count(i), 1u) << "true inlier " << i << " missed";
+    // Exactly the points within the threshold of the returned plane (PCL decides in float: a rounding margin).
+    if (std::abs(d) < threshold - 1e-6) EXPECT_EQ(found.count(i), 1u) << i;
+    if (std::abs(d) > threshold + 1e-6) EXPECT_EQ(found.count(i), 0u) << i;
+    if (found.count(i)) sum += d * d;
+  }
+  EXPECT_NEAR(fit.rms, std::sqrt(sum / static_cast<double>(found.size())), 1e-12);
+  EXPECT_LT(fit.rms, 0.0015);
+}
+
+TEST(Plane, LeastSquaresRefitOnExactPointsIsExact) {
+  const PlaneScene s = tilted_plane(300, 0, 0.0, 12);
+  const cloud::PlaneFit fit = cloud::fit_plane(s.points, 0.001, 100, 3);
+  EXPECT_EQ(fit.inliers.size(), 300u);
+  EXPECT_LT(angle_between(fit.normal, s.normal), 1e-5);  // PCL refits in float
+  EXPECT_NEAR(fit.offset, s.offset, 1e-6);
+  EXPECT_LT(fit.rms, 1e-6);
+}
+
+TEST(Plane, AxisRejectsADominantWallAndFindsTheTable) {
+  // A wall x = 0.5 (1500 points) and a smaller table z = 0.02 (500 points) that do not touch.
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Points p(2000, 3);
+  for (int i = 0; i < 1500; ++i) p.row(i) << 0.5 + 0.001 * u(rng), 0.4 * u(rng), 0.45 + 0.35 * u(rng);
+  for (int i = 1500; i < 2000; ++i) p.row(i) << 0.15 * u(rng), 0.3 * u(rng), 0.02 + 0.001 * u(rng);
+  const double kMaxAngle = 15.0 * M_PI / 180;
+
+  const cloud::PlaneFit wall = cloud::fit_plane(p, 0.005, 1000, 0);
+  EXPECT_GT(std::abs(wall.normal.x()), std::cos(0.5 * M_PI / 180)) << "without an axis: the larger plane";
+  EXPECT_EQ(wall.inliers.size(), 1500u);
+
+  for (const double sign : {1.0, -1.0}) {
+    const cloud::PlaneFit table = cloud::fit_plane(p, 0.005, 1000, 0, Eigen::Vector3d(0, 0, 2.0 * sign), kMaxAngle);
+    EXPECT_GT(sign * table.normal.z(), std::cos(0.5 * M_PI / 180)) << "oriented along the axis";
+    EXPECT_NEAR(sign * table.offset, -0.02, 0.001);
+    ASSERT_EQ(table.inliers.size(), 500u);
+    for (size_t k = 0; k < 500; ++k) EXPECT_EQ(table.inliers[k], static_cast<int>(1500 + k));
+  }
+  // A tilted axis still admits the table within its cone, and not outside it.
+  const Eigen::Vector3d tilted(std::sin(10.0 * M_PI / 180), 0.0, std::cos(10.0 * M_PI / 180));
+  EXPECT_EQ(cloud::fit_plane(p, 0.005, 1000, 0, tilted, kMaxAngle).inliers.size(), 500u);
+  const cloud::PlaneFit none = cloud::fit_plane(p.topRows(1500), 0.005, 1000, 0, Eigen::Vector3d::UnitZ(), kMaxAngle);
+  EXPECT_TRUE(none.inliers.empty()) << "a wall alone has no plane within 15° of +z";
+  EXPECT_EQ(none.normal, Eigen::Vector3d::Zero());
+  EXPECT_EQ(none.rms, 0.0);
+}
+
+TEST(Plane, OrientationWithoutAxisIsTowardsZThenX) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Points floor(200, 3), wall(200, 3);
+  for (int i = 0; i < 200; ++i) {
+    floor.row(i) << 0.3 * u(rng), 0.3 * u(rng), -0.1;
+    wall.row(i) << 0.2, 0.3 * u(rng), 0.3 * u(rng);
+  }
+  const cloud::PlaneFit f = cloud::fit_plane(floor, 0.002, 200, 0);
+  EXPECT_GT(f.normal.z(), 0.999999);
+  EXPECT_NEAR(f.offset, 0.1, 1e-6);
+  const cloud::PlaneFit w = cloud::fit_plane(wall, 0.002, 200, 0);
+  EXPECT_GT(w.normal.x(), 0.999999) << "a vertical plane's normal points to +x";
+  EXPECT_NEAR(w.offset, -0.2, 1e-6);
+}
+
+TEST(Plane, SameSeedSameFitAndTheSeedReachesTheSampler) {
+  const PlaneScene s = tilted_plane(500, 500, 0.0015, 15);
+  const cloud::PlaneFit a = cloud::fit_plane(s.points, 0.005, 1000, 42), b = cloud::fit_plane(s.points, 0.005, 1000, 42);
+  EXPECT_EQ(a.inliers, b.inliers);
+  EXPECT_EQ(a.normal, b.normal);
+  EXPECT_EQ(a.offset, b.offset);
+  // One or two samples in a cube of scattered points: the plane depends on which points the seed drew.
+  const Points cube = random_cube(1000, 0.5, 17);
+  for (const int shift : {0, 40}) {  // the seed's low and high bits both count
+    std::set<std::vector<int>> distinct;
+    for (std::uint64_t k = 0; k < 16; ++k) {
+      const auto first = cloud::fit_plane(cube, 0.005, 1, k << shift).inliers;
+      EXPECT_EQ(first, cloud::fit_plane(cube, 0.005, 1, k << shift).inliers);
+      distinct.insert(first);
+    }
+    EXPECT_GT(distinct.size(), 12u) << "shift " << shift;
+  }
+}
+
+template <typename F>
+std::string message_of(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "(no std::invalid_argument)";
+}
+
+TEST(Plane, RejectsBadInput) {
+  const PlaneScene s = tilted_plane(50, 0, 0.0, 16);
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points.topRows(2), 0.005, 10, 0); }),
+            "expected points with at least 3 rows, got 2");
+  Points bad = s.points;
+  bad(4, 1) = std::nan("");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(bad, 0.005, 10, 0); }), "points must be finite, but entry 13 is nan");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.0, 10, 0); }),
+            "distance_threshold must be finite and > 0 [m], got 0");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, -0.01, 10, 0); }),
+            "distance_threshold must be finite and > 0 [m], got -0.01");
+  EXPECT_THROW(cloud::fit_plane(s.points, std::nan(""), 10, 0), std::invalid_argument);
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.005, 0, 0); }), "max_iterations must be >= 1, got 0");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.005, 10, 0, Eigen::Vector3d(0, std::nan(""), 1), 0.2); }),
+            "axis must be finite, but entry 1 is nan");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.005, 10, 0, z, 0.0); }),
+            "max_angle must be > 0 [rad] when an axis is given, got 0");
+  EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.005, 10, 0, z, 2.0); }),
+            "max_angle must lie in [0, pi/2] [rad], got 2");
+  EXPECT_THROW(cloud::fit_plane(s.points, 0.005, 10, 0, z, -0.1), std::invalid_argument);
 }
 
 // Points on the visible faces (top, and the face towards the camera at -x) of a box on a table (z = 0).
