@@ -327,3 +327,116 @@ class GroundedSam:
         if not m.any():
             raise ValueError(f"SAM 2 returned an empty mask for the box {np.round(box, 1).tolist()} of {object_name!r}")
         return m
+
+
+# --- from what a person gives a robot: a click or a box, grown on D0 (issue 12) -----------------------
+def support_plane(points: np.ndarray, *, up=(0.0, 0.0, 1.0), max_angle_deg: float = 20.0, threshold: float = 0.006,
+                  seed: int = 0):
+    """The supporting surface (table, floor, board) among D0's points (N, 3) [m, robot frame]: the
+    largest RANSAC plane whose normal lies within ``max_angle_deg`` of ``up`` (PCL, `d2f.cloud.fit_plane`),
+    its normal oriented up. None when no such plane has ≥ 3 inliers."""
+    from d2f import cloud
+
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    if len(pts) < 3:
+        return None
+    fit = cloud.fit_plane(pts, distance_threshold=threshold, max_iterations=500, seed=seed, axis=np.asarray(up, float),
+                          max_angle_deg=max_angle_deg)
+    return fit if len(fit.inliers) >= 3 else None
+
+
+class DepthRegion:
+    """The object under a click (u, v) or inside a box, grown over I0's depth (issue 12).
+
+    What a person gives a robot — one pixel on the object, or a box around it — becomes the object's
+    mask by depth-aware region growing: D0 is back-projected (``camera``), the supporting plane (the
+    table) found by RANSAC and removed (points within ``above_m`` of it), and the region grows from the
+    click (from the box's most central object pixel) over 4-connected pixels whose depth steps by less
+    than ``step_m`` (surfaces, not gaps between objects). A box also bounds the region. Pixels without
+    depth inside the grown region's outline are filled (holes), small specks removed. ``info`` says
+    what was found (plane, area). ValueError for a click outside the image or without depth, on the
+    supporting surface, or a box with no object pixel.
+    """
+
+    name = "depth-region"
+
+    def __init__(self, depth: np.ndarray, camera, *, point: Sequence[float] | None = None, box: Sequence[float] | None = None,
+                 above_m: float = 0.005, step_m: float = 0.02, up=(0.0, 0.0, 1.0)):
+        if (point is None) == (box is None):
+            raise ValueError("DepthRegion takes either a point (u, v) or a box (x0, y0, x1, y1)")
+        self.depth = np.asarray(depth, dtype=np.float32)
+        self.camera = camera
+        self.point = None if point is None else np.asarray(point, dtype=np.float64).ravel()
+        self.box = None if box is None else np.asarray(box, dtype=np.float64).ravel()
+        if self.point is not None and (self.point.shape != (2,) or not np.isfinite(self.point).all()):
+            raise ValueError(f"expected a point as 2 numbers u v [px], got {self.point.tolist()}")
+        if self.box is not None and (self.box.shape != (4,) or not np.isfinite(self.box).all()):
+            raise ValueError(f"expected a box as 4 numbers x0 y0 x1 y1 [px], got {self.box.tolist()}")
+        self.above_m, self.step_m, self.up = float(above_m), float(step_m), np.asarray(up, float)
+        self.info: dict = {}
+
+    def _height(self):
+        """Height of every pixel above the supporting plane [m] (NaN without depth), and the plane."""
+        h, w = self.depth.shape
+        v, u = np.mgrid[0:h, 0:w]
+        ok = self.depth > 0
+        pc = self.camera.backproject(np.stack([u[ok], v[ok]], axis=1).astype(np.float64), self.depth[ok])
+        pr = self.camera.cam_to_robot(pc)
+        sub = pr[:: max(1, len(pr) // 60000)]
+        plane = support_plane(sub, up=self.up)
+        height = np.full((h, w), np.nan)
+        height[ok] = np.inf if plane is None else pr @ np.asarray(plane.normal) + float(plane.offset)
+        return height, plane
+
+    def localize(self, rgb: np.ndarray, object_name: str = "") -> np.ndarray:
+        h, w = self.depth.shape
+        if rgb.shape[:2] != (h, w):
+            raise ValueError(f"expected I0 of D0's size {w}x{h}, got {rgb.shape[1]}x{rgb.shape[0]}")
+        height, plane = self._height()
+        above = np.isfinite(height) & (height > self.above_m)
+        allowed = above.copy()
+        if self.box is not None:
+            x0, y0, x1, y1 = np.round(self.box).astype(int)
+            x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
+            if x1 - x0 < 2 or y1 - y0 < 2:
+                raise ValueError(f"the box {self.box.tolist()} covers no part of the {w}x{h} image (or under 2 px)")
+            inbox = np.zeros((h, w), bool)
+            inbox[y0:y1, x0:x1] = True
+            allowed &= inbox
+            if not allowed.any():
+                raise ValueError(f"the box {self.box.tolist()} holds no pixel above the supporting surface")
+            dist = cv2.distanceTransform(np.pad(allowed, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+            v0, u0 = np.unravel_index(int(np.argmax(dist)), dist.shape)
+        else:
+            u, v = self.point
+            if not (0 <= u < w and 0 <= v < h):
+                raise ValueError(f"the point ({u:g}, {v:g}) lies outside the {w}x{h} image")
+            u0, v0 = int(u), int(v)
+            if self.depth[v0, u0] <= 0:
+                raise ValueError(f"the point ({u:g}, {v:g}) is on a pixel without depth in D0")
+            if not above[v0, u0]:
+                raise ValueError(f"the point ({u:g}, {v:g}) is on the supporting surface "
+                                 f"({1000 * height[v0, u0]:.1f} mm above its plane), not on an object")
+        # region growing over depth-continuous pixels, the table and the outside of the box walled off
+        img = np.where(allowed, self.depth, 0.0).astype(np.float32)
+        ff = np.zeros((h + 2, w + 2), np.uint8)
+        ff[1:-1, 1:-1] = (~allowed).astype(np.uint8)
+        flags = 4 | cv2.FLOODFILL_MASK_ONLY | (1 << 8)
+        cv2.floodFill(img, ff, (int(u0), int(v0)), 0, self.step_m, self.step_m, flags)
+        region = (ff[1:-1, 1:-1] == 1) & allowed
+        # holes without depth inside the outline (specular spots, edges), specks off
+        m = region.astype(np.uint8)
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+        cnts, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        filled = np.zeros_like(m)
+        cv2.drawContours(filled, cnts, -1, 1, -1)
+        mask = _largest_component(filled.astype(bool), region)
+        mask &= ~(np.isfinite(height) & (height <= self.above_m))  # never the table itself
+        if mask.sum() < 20:
+            raise ValueError(f"the object under {'the point' if self.point is not None else 'the box'} covers only "
+                             f"{int(mask.sum())} pixels of D0: too small to track (need ≥ 20)")
+        self.info = {"seed_px": [int(u0), int(v0)], "area_px": int(mask.sum()),
+                     "support_plane": None if plane is None else {"normal": np.round(np.asarray(plane.normal), 5).tolist(),
+                                                                  "offset": round(float(plane.offset), 5),
+                                                                  "inliers": int(len(plane.inliers))}}
+        return mask

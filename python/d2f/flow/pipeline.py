@@ -55,7 +55,8 @@ class FlowStages:
     tracker: Tracker = field(default_factory=LucasKanade)
     depth: DepthSource | str = "rigid"
     hand: object | None = None
-    parts: np.ndarray | None = None        # rigid mode's parts: an (H, W) label image on I0, or (n,) labels per query
+    parts: np.ndarray | str | None = None  # rigid mode's parts: an (H, W) label image on I0, (n,) labels per query, or
+    #                                        "movable": movable (1) vs static (0) tracks by the movable-part filter
 
     part_masks: np.ndarray | None = None   # (T, H, W) bool, or None
 
@@ -113,7 +114,13 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
         with stage("depth"):
             qi = np.round(queries).astype(int)
             p0_cam = cam.backproject(queries, inputs.depth0[qi[:, 1], qi[:, 0]])
-            labels = _part_labels(stages.parts, queries, inputs.size)
+            if isinstance(stages.parts, str):
+                if stages.parts != "movable":
+                    raise ValueError(f"expected parts as a label image, labels per query or 'movable', got {stages.parts!r}")
+                # paper appendix "Movable Part Flow Filtering": ≥ 1 px/frame on average = the moving part
+                labels = flt.movable_tracks(tracks, track_vis, opt.movable_px).astype(int)
+            else:
+                labels = _part_labels(stages.parts, queries, inputs.size)
             rp = rigid_poses(tracks, track_vis, p0_cam, cam, parts=labels, reproj_threshold=opt.rigid_reproj_px, seed=opt.seed)
         with stage("lift"):
             points = np.full((T, n, 3), np.nan)

@@ -26,7 +26,7 @@ from typing import Iterator
 
 import numpy as np
 
-__all__ = ["OracleAccessError", "ROLES", "SimOracle", "active_role", "enforce"]
+__all__ = ["OracleAccessError", "ROLES", "SimOracle", "active_role", "enforce", "role"]
 
 ROLES = ("dreamer", "judge", "user", "oracle", "data")
 
@@ -58,6 +58,12 @@ def _open(role: str) -> Iterator[None]:
         yield
     finally:
         _stack().pop()
+
+
+def role(name: str):
+    """A context in which the simulator's truth may be read as ``name`` (one of `ROLES`), for code
+    that holds a world of its own (the dreamer's copy of the scene, data collection)."""
+    return _open(name)
 
 
 class SimOracle:

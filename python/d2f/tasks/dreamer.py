@@ -96,14 +96,17 @@ def compose_scene(source_yaml: Path, world, hand: dict) -> dict:
     return scene
 
 
-def dream_world(scene, seed: int, body: dict):
+def dream_world(scene, seed: int, body: dict, original=None):
     """(the scene's world at ``seed``, its copy for the dream): the copy is `compose_scene` of it with
-    ``body`` added, built from a temporary file, the robot hidden when the scene has one."""
+    ``body`` added, built from a temporary file, the robot hidden when the scene has one. ``original``:
+    the world to copy (the oracle's), else the scene is built anew at ``seed``. Dreamer-side: reads
+    the world's truth (its sampled poses), so call it inside an oracle role."""
     import json
 
     import d2f.sim
 
-    original = d2f.sim.World.from_scene(scene, seed)
+    if original is None:
+        original = d2f.sim.World.from_scene(scene, seed)
     composed = compose_scene(d2f.sim.scene_path(scene), original, body)
     with tempfile.TemporaryDirectory(prefix="d2f-dream-") as tmp:
         path = Path(tmp) / "dream.yaml"
@@ -148,23 +151,35 @@ class SimDreamer:
 
     ``frames``: video length; ``fps``: its rate; ``camera``: the task camera's name. ``generate``
     checks that ``rgb0`` is the copy's robot-free first frame (the dream starts from I0) and records
-    the largest pixel difference in provenance.
+    the largest pixel difference in provenance. ``oracle``: the `d2f.sim.oracle.SimOracle` of the
+    world to dream in (else the scene is built anew at ``seed``); the dreamer reads it in its role.
+
+    ``depth``: what the video carries besides its frames — ``"relative"`` (default: the simulator's
+    depth through an unknown affine map z̃ = s·z + b with s in [0.5, 2], b in [−0.3, 0.3] m and 0.5 %
+    multiplicative noise, all drawn from the seed: what a video-depth model gives, to be aligned to D0),
+    ``"metric"`` (the simulator's exact depth: ``--oracle`` only) or ``"none"``. The hand's pinch point
+    (``Video.thumb``) is reported only with ``report_thumb`` (``--oracle``): a video model has none.
     """
 
     name = "sim"
 
     def __init__(self, task: str | TaskSpec, seed: int = 0, *, frames: int = 40, fps: float = 10.0,
-                 camera: str = "front", scene: str | Path | None = None):
+                 camera: str = "front", scene: str | Path | None = None, oracle=None, depth: str = "relative",
+                 report_thumb: bool = False):
         self.spec = task if isinstance(task, TaskSpec) else task_spec(task)
         if int(frames) < 8:
             raise ValueError(f"the dreamer needs at least 8 frames, got {frames}")
+        if depth not in ("relative", "metric", "none"):
+            raise ValueError(f"expected depth 'relative', 'metric' or 'none', got {depth!r}")
         self.seed, self.frames, self.fps, self.camera = int(seed), int(frames), float(fps), camera
         self.scene = scene if scene is not None else self.spec.scene
+        self.oracle, self.depth_kind, self.report_thumb = oracle, depth, bool(report_thumb)
 
     # --- the copy of the scene ------------------------------------------------------------------
     def _world(self):
         gap = self.spec.hand_width if self.spec.kind == "rigid" else self.spec.handle_width
-        return dream_world(self.scene, self.seed, hand_body(gap))
+        original = None if self.oracle is None else self.oracle.world
+        return dream_world(self.scene, self.seed, hand_body(gap), original=original)
 
     # --- scripts: per frame, the hand's pinch pose and the object's state -------------------------
     def _script_rigid(self, world):
@@ -242,6 +257,12 @@ class SimDreamer:
 
     # --- the video --------------------------------------------------------------------------------
     def generate(self, instruction: str, rgb0: np.ndarray | None = None, goal: np.ndarray | None = None) -> Video:
+        from d2f.sim.oracle import role
+
+        with role("dreamer"):
+            return self._generate(instruction, rgb0)
+
+    def _generate(self, instruction: str, rgb0: np.ndarray | None) -> Video:
         _, world = self._world()
         cam = world.camera(self.camera)
         spec = self.spec
@@ -280,9 +301,24 @@ class SimDreamer:
             r0 = np.asarray(rgb0)
             prov["first_frame_max_diff_to_I0"] = int(np.abs(frames[0].astype(int) - r0.astype(int)).max()) \
                 if r0.shape == frames[0].shape else None
-        prov["depth"] = "the simulator's depth of each dreamed frame (stands in for the video-depth estimator)"
+        depth = np.stack(depths)
+        if self.depth_kind == "metric":
+            prov["depth"] = "the simulator's exact depth of each dreamed frame (oracle)"
+        elif self.depth_kind == "relative":
+            rng = np.random.default_rng([self.seed, 7])
+            s, b = float(rng.uniform(0.5, 2.0)), float(rng.uniform(-0.3, 0.3))
+            noisy = depth * (1.0 + 0.005 * rng.standard_normal(depth.shape))
+            depth = np.where(depth > 0, s * noisy + b, 0.0).astype(np.float32)
+            prov["depth"] = ("relative: the simulator's depth through an unknown affine map with 0.5 % noise "
+                             "(stands in for a video-depth model; align it to D0)")
+        else:
+            depth = None
+            prov["depth"] = "none"
+        if not self.report_thumb:
+            thumb = None
+            prov["thumb"] = "not reported (a video model reports no hand)"
         return DreamVideo(frames=frames, fps=self.fps, prompt=instruction or prompt_for(spec.name), provenance=prov,
-                          thumb=thumb, depth=np.stack(depths))
+                          thumb=thumb, depth=depth)
 
 
 def _interp_keys(keys, u: float) -> np.ndarray:

@@ -24,6 +24,7 @@ class Driver:
         self._every = max(1, int(round(1.0 / (fps * world.timestep)))) if fps > 0 else 0
         self._n = 0
         self.max_tracking_error = 0.0
+        self._T_base = np.asarray(world.robot_base_pose)  # poses given to ik / line are in the base frame
 
     def record(self) -> None:
         if self.camera is not None and self._every:
@@ -78,4 +79,9 @@ class Driver:
         return q
 
     def tcp(self) -> np.ndarray:
+        """The TCP pose in the robot base frame (what the robot's own kinematics give)."""
+        return np.linalg.solve(self._T_base, self.tcp_world())
+
+    def tcp_world(self) -> np.ndarray:
+        """The TCP pose in the simulated world (for the judge's diagnostics)."""
         return np.asarray(self.world.robot_link_pose("panda_grasptarget"))

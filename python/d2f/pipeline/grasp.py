@@ -1,0 +1,245 @@
+"""Stage "grasp" of the pipeline: candidates on the observed object and the paper's choice among them
+(appendix "Grasp Selection"), from the observation and the flow only (issue 12).
+
+- :func:`movable_part_mask` — the part of the object mask whose nearest flow query moves (the
+  paper's movable-part filter, appendix "Movable Part Flow Filtering", carried from the queries to
+  the pixels): the part to grasp on an articulated object, found without part labels.
+- :func:`propose_grasps` — parallel-jaw candidates on D0 inside the grasp mask (`d2f.cloud.grasp_candidates`:
+  up to 20 from the camera's view, 20 from straight down), collision-checked against the obstacles and
+  the supporting plane of `d2f.pipeline.scene`.
+- :func:`rank_grasps` — the thumb's grasp first (within 2 cm, earliest frame), else the grasp nearest
+  the movable points; the rest in the order to try them.
+- :class:`GraspSet` — the candidates and the choice, saved as ``grasps.json`` (robot base frame).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["GraspSet", "grasp_set", "movable_part_mask", "propose_grasps", "rank_grasps", "static_share"]
+
+GRASPS_FORMAT = "d2f.grasps/1"
+
+
+@dataclass
+class GraspSet:
+    """Candidates (G, 4, 4) TCP poses [m, robot base frame], their widths (G,) [m], scores and views;
+    ``order``: indices in the order to try them (the first is the chosen one), with ``reasons``."""
+
+    poses: np.ndarray
+    widths: np.ndarray
+    scores: np.ndarray
+    views: list[str]
+    order: list[int]
+    reasons: list[str]
+    robot: str = "franka_panda"
+    frame: str = "robot_base"
+    info: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(len(self.poses))
+
+    @property
+    def chosen(self) -> int:
+        return int(self.order[0])
+
+    def to_dict(self) -> dict:
+        return {"format": GRASPS_FORMAT, "robot": self.robot, "frame": self.frame,
+                "candidates": [{"pose": np.asarray(p).round(6).tolist(), "width_m": round(float(w), 5),
+                                "score": round(float(s), 4), "view": v}
+                               for p, w, s, v in zip(self.poses, self.widths, self.scores, self.views)],
+                "order": [int(i) for i in self.order], "reasons": list(self.reasons), "chosen": self.chosen,
+                "info": self.info}
+
+    def save(self, path: str | Path) -> None:
+        from d2f._atomic import write_text_atomic
+
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=2, default=_plain))
+
+    @classmethod
+    def load(cls, path: str | Path, robot: str | None = None) -> "GraspSet":
+        """Reads ``grasps.json``; ValueError naming the file for another format or (with ``robot``)
+        another robot's grasps."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"grasp file not found: {path}")
+        try:
+            d = json.loads(path.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: not valid JSON ({e})") from None
+        if not isinstance(d, dict) or d.get("format") != GRASPS_FORMAT:
+            raise ValueError(f"{path}: not a d2f grasp file (expected format {GRASPS_FORMAT!r})")
+        if robot is not None and d.get("robot") != robot:
+            raise ValueError(f"{path}: grasps for the robot {d.get('robot')!r}, not for {robot!r}")
+        cands = d.get("candidates") or []
+        if not cands:
+            raise ValueError(f"{path}: no grasp candidates")
+        try:
+            poses = np.array([c["pose"] for c in cands], dtype=np.float64)
+            widths = np.array([c["width_m"] for c in cands], dtype=np.float64)
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"{path}: malformed candidate ({e})") from None
+        if poses.shape[1:] != (4, 4) or not np.isfinite(poses).all() or not np.isfinite(widths).all():
+            raise ValueError(f"{path}: expected finite 4x4 candidate poses and widths")
+        order = [int(i) for i in d.get("order", range(len(cands)))]
+        if not order or any(i < 0 or i >= len(cands) for i in order):
+            raise ValueError(f"{path}: the grasp order names a candidate that does not exist")
+        return cls(poses, widths, np.array([c.get("score", 0.0) for c in cands], float), [c.get("view", "?") for c in cands],
+                   order, list(d.get("reasons", ["given"] * len(order))), d.get("robot", "franka_panda"),
+                   d.get("frame", "robot_base"), d.get("info", {}))
+
+
+def _plain(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    return str(o)
+
+
+def movable_part_mask(flow, mask: np.ndarray, radius_px: float = 12.0) -> np.ndarray:
+    """(H, W) bool: the pixels of ``mask`` whose nearest flow query (in I0) is a movable one and lies
+    within ``radius_px`` — the movable part, from the flow alone."""
+    from d2f import cloud
+
+    m = np.asarray(mask, bool)
+    q = np.asarray(flow.query_px, dtype=np.float64)
+    mov = np.asarray(flow.movable, bool)
+    vs, us = np.nonzero(m)
+    if len(q) == 0 or not mov.any() or len(us) == 0:
+        return np.zeros_like(m)
+    pix = np.c_[us, vs, np.zeros(len(us))].astype(np.float64)
+    idx, dist = cloud.knn(np.ascontiguousarray(np.c_[q, np.zeros(len(q))]), np.ascontiguousarray(pix), 1)
+    idx, dist = np.asarray(idx)[:, 0], np.asarray(dist)[:, 0]
+    keep = mov[idx] & (dist <= radius_px)
+    out = np.zeros_like(m)
+    out[vs[keep], us[keep]] = True
+    return out
+
+
+def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int = 600, seed: int = 0) -> list:
+    """`d2f.cloud.grasp_candidates` on ``scene.object_points`` seen from ``obs``'s camera, against
+    ``scene.obstacles`` and the supporting plane's height (list of `GraspCandidate`, robot base frame)."""
+    from d2f import cloud
+
+    cam = np.asarray(obs.camera.T_robot_cam)[:3, 3]
+    obstacles = scene.obstacles if len(scene.obstacles) else None
+    return cloud.grasp_candidates(scene.object_points, camera_position=cam, obstacles=obstacles,
+                                  table_height=float(scene.table_height), solid_below_surface=solid_below_surface,
+                                  seeds=seeds, seed=seed)
+
+
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, radius: float = 0.02, tie_m: float = 0.005,
+                limit: int = 6) -> tuple[list[int], list[str], int | None]:
+    """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
+    their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
+
+    With a thumb track (``flow.thumb``) that comes within ``radius`` (2 cm) of a grasp: that grasp at
+    the earliest frame, then the others within ``radius`` of the thumb there, nearest first. Otherwise
+    the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
+    ``tie_m`` of that distance tie, and among them an articulated part's grasp where the flow moves the
+    most comes first (farthest from its hinge or rail: the handle), a rigid object's nearest its centre.
+    Raises ValueError without candidates or movable points.
+    """
+    from d2f.tasks.grasp_selection import select_grasp
+
+    g = np.asarray(centers, dtype=np.float64)
+    if g.ndim != 2 or g.shape[1] != 3 or len(g) == 0:
+        raise ValueError(f"expected grasp positions of shape (G, 3) with G >= 1, got {g.shape}")
+    vis0 = flow.visible[0] & flow.movable
+    movable = flow.points[0, vis0]
+    thumb = None if flow.thumb is None else np.asarray(flow.thumb, dtype=np.float64)
+    choice = select_grasp(g, thumb=thumb, movable_points=movable if len(movable) else None, radius=radius)
+    if choice.reason == "thumb":
+        d = np.linalg.norm(g - thumb[choice.timestep], axis=1)
+        rest = [int(i) for i in np.argsort(d) if d[i] <= radius and i != choice.index][: limit - 1]
+        order = [choice.index] + rest
+        return order, ["thumb"] * len(order), choice.timestep
+    d = np.linalg.norm(g[:, None, :] - movable[None, :, :], axis=2).min(axis=1)
+    tied = np.nonzero(d <= d.min() + tie_m)[0]
+    if articulated:
+        # how far the flow near each grasp moves over the video (the lever arm about the joint)
+        P, V = flow.points, flow.visible
+        disp = np.where(V & vis0[None, :], np.linalg.norm(P - P[0][None], axis=2), np.nan)
+        with np.errstate(all="ignore"):
+            reach = np.nanmax(np.where(np.isnan(disp), -np.inf, disp), axis=0)  # (n,)
+        reach[~np.isfinite(reach)] = np.nan
+        ok = np.isfinite(reach)
+        key = []
+        for i in tied:
+            near = ok & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
+            key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
+        tied = tied[np.argsort(key, kind="stable")]
+    else:
+        c = movable.mean(axis=0)
+        tied = tied[np.argsort(np.linalg.norm(g[tied] - c, axis=1), kind="stable")]
+    order = [int(i) for i in tied[:limit]]
+    rest = [int(i) for i in np.argsort(d) if int(i) not in order][: max(0, limit - len(order))]
+    order += rest
+    return order, ["movable_part"] * len(order), None
+
+
+ARTICULATED_STATIC_SHARE = 0.15  # a flow whose tracked points stay still at least this often: a part moves, the rest not
+
+
+def static_share(flow, moved_px: float = 5.0) -> float:
+    """The share of the flow's points seen while the object moves that the movable-part filter finds
+    static. "While it moves": frames where the movable tracks' median displacement from frame 0 exceeds
+    ``moved_px``; a point lost before then (under the hand) says nothing about what moves."""
+    tracks, vis, mov = np.asarray(flow.tracks_2d), np.asarray(flow.track_visible, bool), np.asarray(flow.movable, bool)
+    if not mov.any():
+        return 1.0
+    disp = np.where(vis[:, mov], np.linalg.norm(tracks[:, mov] - tracks[0, mov][None], axis=2), np.nan)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            moving = np.nanmedian(disp, axis=1) > moved_px
+    known = vis[moving].any(axis=0) if moving.any() else np.zeros(vis.shape[1], bool)
+    return float((~mov & known).sum() / known.sum()) if known.any() else 0.0
+
+
+def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, grasp_mask: np.ndarray | None = None,
+              obstacle_mask: np.ndarray | None = None, solid_below_surface: bool | None = None, seed: int = 0) -> GraspSet:
+    """Candidates on the object and their order (paper appendix "Grasp Selection"), from ``obs``, the
+    object's ``mask`` on I0 and its ``flow``.
+
+    ``articulated`` (default: from the flow — at least `ARTICULATED_STATIC_SHARE` of its tracked
+    points static): the grasp cloud is then the moving part's pixels (`movable_part_mask`) and the
+    object's other pixels are obstacles, the part hollow behind its seen surface. ``grasp_mask`` /
+    ``obstacle_mask`` override what is grasped and what is avoided (``--oracle``: segmentation).
+    ValueError when no collision-free candidate exists.
+    """
+    from d2f.pipeline.scene import perceive_scene
+
+    share = static_share(flow)
+    if articulated is None:
+        articulated = share >= ARTICULATED_STATIC_SHARE
+    if grasp_mask is None:
+        grasp_mask = movable_part_mask(flow, mask) if articulated else np.asarray(mask, bool)
+        if articulated and grasp_mask.sum() < 20:
+            raise ValueError("the flow's moving part covers fewer than 20 pixels of the object: nothing to grasp")
+    scene = perceive_scene(obs, mask, grasp_mask=grasp_mask, seed=seed)
+    if obstacle_mask is not None:
+        from d2f import cloud
+
+        pts, uv = obs.points(obstacle_mask)
+        scene.obstacles = pts[cloud.voxel_downsample(pts, 0.01, seed=seed)] if len(pts) else np.zeros((0, 3))
+    solid = (not articulated) if solid_below_surface is None else bool(solid_below_surface)
+    cands = propose_grasps(obs, scene, solid_below_surface=solid, seed=seed)
+    if not cands:
+        raise ValueError("no collision-free grasp candidate on the object")
+    centers = np.array([np.asarray(g.pose)[:3, 3] for g in cands])
+    order, reasons, t = rank_grasps(centers, flow, articulated=articulated)
+    return GraspSet(poses=np.array([np.asarray(g.pose) for g in cands]), widths=np.array([float(g.width) for g in cands]),
+                    scores=np.array([float(g.score) for g in cands]), views=[str(g.view.name) for g in cands],
+                    order=order, reasons=reasons,
+                    info={"articulated": bool(articulated), "static_share": round(share, 3), "timestep": t,
+                          "solid_below_surface": solid, "grasp_pixels": int(np.asarray(grasp_mask).sum()),
+                          "scene": scene.to_dict(),
+                          "thumb_frames": 0 if flow.thumb is None else int(np.isfinite(flow.thumb[:, 0]).sum())})
