@@ -45,7 +45,7 @@ def main() -> int:
     import torch
 
     import d2f.sim
-    from d2f.pusht import TShape, observe_particles, pose2d, sample_pushes
+    from d2f.pusht import TShape, observe_particles, pose2d, pose_from_2d, sample_pushes
     from d2f.pusht.dream import dreamed_flow
     from d2f.pusht.observe import estimate_pose, t_points
     from d2f.pusht.planner import plan_push
@@ -53,7 +53,10 @@ def main() -> int:
 
     shape = TShape.from_scene("push_t")
     world = d2f.sim.World.from_scene("push_t", args.state)
-    T0 = np.asarray(world.body_pose("tblock"))
+    from d2f.pusht.perception import Perception
+
+    T0 = pose_from_2d(estimate_pose(t_points(world, shape), shape))  # registered, as the pipeline does
+    t_seg, _ = _median_time(lambda: Perception(shape).fused(world), max(3, args.repeats // 3))
     t_flow = time.perf_counter()
     flow = dreamed_flow(args.state)
     t_flow = time.perf_counter() - t_flow
@@ -91,7 +94,8 @@ def main() -> int:
           f"{len(obs)} scene particles ({int(obs.object.sum())} on the T); medians of {args.repeats} steps")
     print(f"dreamed flow for one initial state (render 81 frames + d2f.flow): {t_flow:.2f} s, once per initial state")
     print(f"per push, observation: scene particles (4 cameras) {1000 * t_obs:.0f} ms, T pose registration "
-          f"{1000 * t_reg:.0f} ms; push sampling {1000 * t_sample:.1f} ms")
+          f"{1000 * t_reg:.0f} ms (each includes rendering 4 cameras and segmenting the T from their RGB-D: "
+          f"{1000 * t_seg:.0f} ms); push sampling {1000 * t_sample:.1f} ms")
     print(f"per push, execution: simulated push {1000 * t_plain:.0f} ms; the same push tracked (30 fps renders + LK + "
           f"lifting + fit, 'tracked' mode) {1000 * t_tracked:.0f} ms\n")
     print("| dynamics | candidates/s | predict r [ms] | plan_push [ms] | + observe (particle) [ms] | per push, rendered mode [ms] |")

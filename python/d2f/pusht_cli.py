@@ -142,7 +142,8 @@ def score(args) -> int:
 
 def evaluate(args) -> int:
     return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
-                        flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet)
+                        flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet,
+                        oracle=args.oracle)
 
 
 def add_ablation_arguments(e, *, trials: bool = True) -> None:
@@ -157,65 +158,121 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
     e.add_argument("--observation", choices=["rendered", "tracked", "sim-state"], default="rendered",
                    help="rendered: the T's pose registered to the four cameras' points after every push; tracked: "
                         "the flow's points tracked through every push in the task camera (the paper's way, slower); "
-                        "sim-state: privileged T pose")
+                        "sim-state: the simulator's T pose (needs --oracle)")
     e.add_argument("--flow", choices=["dreamed", "scripted-sim-state"], default="dreamed",
                    help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: privileged")
     e.add_argument("--checkpoint-dir", default=None, help="learned models' checkpoints (default: the shipped ones)")
+    e.add_argument("--oracle", action="store_true",
+                   help="oracle perception, a named upper bound: the simulator's shortcuts instead of perception (Push-T: "
+                        "the renderer's segmentation of the T, the dream's metric depth and masks for the flow, the "
+                        "simulator's success test as the replanning stop; allows --observation sim-state)")
+
+
+def _perception(oracle: bool, observation: str, flow: str) -> dict:
+    """The run's perception record (issue 12), before any episode has run."""
+    from d2f.pusht.perception import segmentation_name
+
+    seg = segmentation_name(oracle)
+    return {"oracle": bool(oracle), "observation": observation, "segmentation": seg,
+            "localizer": ("simulator segmentation of I0 (oracle)" if oracle else "pusht-rgbd-segment (the T from D0)")
+            if flow == "dreamed" else "none (scripted flow)",
+            "depth": ("dream metric depth (oracle)" if oracle else "rigid-pnp (PnP of the tracks against D0)")
+            if flow == "dreamed" else "none (scripted flow)",
+            "stop": "the simulator's success test (oracle)" if oracle else
+                    "the planner's own estimate of the T within the task tolerance"}
+
+
+def _error(e: BaseException) -> dict:
+    return {"type": type(e).__name__, "message": str(e)}
 
 
 def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation: str, flow: str, checkpoint_dir=None,
-                 out=None, quiet: bool = False) -> int:
+                 out=None, quiet: bool = False, oracle: bool = False) -> int:
     """Runs ``trials`` episodes per model (trial k: initial state k % 10, planner seed k // 10), prints
-    the ablation table and, with ``out``, writes results.json, table.md and the dreamed flows."""
-    from d2f.pusht.eval import INITIAL_STATES, ablation_table, run_episode
+    the ablation table and, with ``out``, writes results.json, table.md (after every trial, so an
+    interrupted run keeps what it did) and the dreamed flows. A trial that raises — or whose initial
+    state's flow could not be extracted — is recorded with its error (type and message) and counts as a
+    failure; the ablation goes on. ``oracle``: the named upper bound (`d2f.pusht.eval`)."""
+    import time
+
+    from d2f.pusht.eval import FLOWS, INITIAL_STATES, OBSERVATIONS, ablation_table, run_episode
 
     dynamics = list(dynamics or ("particle", "pose", "heuristic"))
     if trials < 1 or r < 1 or max_pushes < 1:
         raise ValueError(f"expected --trials, --r, --max-pushes >= 1, got {trials}, {r}, {max_pushes}")
+    if observation not in OBSERVATIONS or flow not in FLOWS:
+        raise ValueError(f"expected --observation in {OBSERVATIONS} and --flow in {FLOWS}, got {observation!r}, {flow!r}")
+    if observation == "sim-state" and not oracle:
+        raise ValueError("--observation sim-state reads the T's pose from the simulator: it needs --oracle")
     models = {name: load_model(name, checkpoint_dir) for name in dynamics}  # fail before any work
-    flows = {}
+    t_start = time.perf_counter()
+    perception = _perception(oracle, observation, flow)
+    flows, flow_errors = {}, {}
     if flow == "dreamed":
         from d2f.pusht.dream import dreamed_flow
 
         for state in sorted({INITIAL_STATES[k % len(INITIAL_STATES)] for k in range(trials)}):
-            flows[state] = dreamed_flow(state)
+            try:
+                flows[state] = dreamed_flow(state, oracle=oracle)
+            except Exception as e:  # noqa: BLE001 - trial isolation: the state's trials record it
+                flow_errors[state] = _error(e)
+                if not quiet:
+                    print(f"dreamed flow of initial state {state} failed: {type(e).__name__}: {e}", file=sys.stderr)
+                continue
             if not quiet:
                 f = flows[state]
                 print(f"dreamed flow of initial state {state}: {int(f.visible[0].sum())} points, "
                       f"{100 * f.visible[-1].sum() / max(f.visible[0].sum(), 1):.0f} % visible at the end", file=sys.stderr)
-    results = {}
-    for name, model in models.items():
-        rs = []
-        for k in range(trials):
-            state = INITIAL_STATES[k % len(INITIAL_STATES)]
-            res = run_episode(model, state, k // len(INITIAL_STATES), r=r, max_pushes=max_pushes,
-                              observation=observation, flow=flow, dreamed=flows.get(state))
-            rs.append(res)
-            if not quiet:
-                print(f"{name} trial {k}: state {res['initial_state']} seed {res['seed']} "
-                      f"{'success' if res['success'] else 'fail'} after {res['pushes']} pushes "
-                      f"({100 * res['position_error']:.1f} cm, {res['angle_error'] * 57.2958:.1f} deg)", file=sys.stderr)
-        results[name] = rs
-    table = ablation_table(results)
-    print(table)
+    out = Path(out) if out else None
     if out:
-        from d2f._atomic import write_text_atomic
-
-        out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         for state, f in flows.items():
             (out / "flows").mkdir(exist_ok=True)
             f.save(out / "flows" / f"state_{state}.npz")
-        write_text_atomic(out / "results.json", json.dumps({"command": _command(), "results": results}, indent=1) + "\n")
-        write_text_atomic(out / "table.md", table + "\n")
+    results = {name: [] for name in models}
+
+    def write(final: bool) -> str:
+        table = ablation_table({k: v for k, v in results.items() if v})
+        if out:
+            from d2f._atomic import write_text_atomic
+
+            doc = {"command": _command(), "perception": perception, "complete": final,
+                   "wall_s": round(time.perf_counter() - t_start, 1), "results": results}
+            write_text_atomic(out / "results.json", json.dumps(doc, indent=1) + "\n")
+            write_text_atomic(out / "table.md", table + "\n")
+        return table
+
+    for name, model in models.items():
+        for k in range(trials):
+            state, seed = INITIAL_STATES[k % len(INITIAL_STATES)], k // len(INITIAL_STATES)
+            try:
+                if state in flow_errors:
+                    raise RuntimeError(f"no flow for initial state {state}: {flow_errors[state]['type']}: "
+                                       f"{flow_errors[state]['message']}")
+                res = run_episode(model, state, seed, r=r, max_pushes=max_pushes, observation=observation, flow=flow,
+                                  dreamed=flows.get(state), oracle=oracle)
+            except Exception as e:  # noqa: BLE001 - trial isolation: recorded, the ablation goes on
+                res = {"initial_state": state, "seed": seed, "success": False, "pushes": 0, "error": _error(e),
+                       "observation": observation, "flow": flow, "perception": perception}
+            results[name].append({"trial": k, **res})
+            if not quiet:
+                what = (f"error {res['error']['type']}: {res['error']['message']}" if "error" in res else
+                        f"{'success' if res['success'] else 'fail'} after {res['pushes']} pushes "
+                        f"({100 * res['position_error']:.1f} cm, {res['angle_error'] * 57.2958:.1f} deg; stop: {res['stop']})")
+                print(f"{name} trial {k}: state {state} seed {seed} {what}", file=sys.stderr)
+            if out:
+                write(False)
+    table = write(True)
+    print(table)
     return 0
 
 
 def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int, max_pushes: int, observation: str,
-            flow: str, checkpoint_dir=None, out, quiet: bool = False, video: str | None = None) -> int:
+            flow: str, checkpoint_dir=None, out, quiet: bool = False, video: str | None = None, oracle: bool = False) -> int:
     """One Push-T trial from scene seed ``initial_state`` (``d2f run --task push_t``): writes video.mp4 (the
     dream, or the given ``video`` file's frames; with the dreamed flow), flow.npz, rollout.mp4 (the front
     camera before and after every push) and summary.json into ``out``; prints a one-line verdict.
+    ``oracle``: the named upper bound (`d2f.pusht.eval`); summary.json says which in ``perception``.
     Returns 0 on success, 1 on failure."""
     import time
 
@@ -232,6 +289,8 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
         raise ValueError("a --video gives the flow; it cannot go with --flow scripted-sim-state")
     if video is not None and not Path(video).exists():
         raise ValueError(f"no video at {video}")
+    if observation == "sim-state" and not oracle:
+        raise ValueError("--observation sim-state reads the T's pose from the simulator: it needs --oracle")
     model = load_model(dynamics, checkpoint_dir)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -244,7 +303,8 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
         from d2f.video import FileGenerator
 
         say(f"[push_t seed {initial_state}] {'reading' if video else 'dreaming'} the video and extracting its flow ...")
-        clip, flow_data = dream_and_flow(initial_state, generator=FileGenerator(video) if video is not None else None)
+        clip, flow_data = dream_and_flow(initial_state, generator=FileGenerator(video) if video is not None else None,
+                                         oracle=oracle)
         write_video(out / "video.mp4", clip.frames, clip.fps)
         flow_data.save(out / "flow.npz")
     frames = []
@@ -256,7 +316,7 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
                 f"t* {step['t_star']} -> subgoal {step['subgoal']}")
 
     res = run_episode(model, initial_state, planner_seed, r=r, max_pushes=max_pushes, observation=observation,
-                      flow=flow, dreamed=flow_data, on_push=record)
+                      flow=flow, dreamed=flow_data, on_push=record, oracle=oracle)
     write_video(out / "rollout.mp4", np.stack(frames), 2.0)
     summary = {"task": "push_t", "command": _command(), "video": video or "sim dream", "dynamics": dynamics,
                "initial_state": initial_state,
@@ -266,7 +326,8 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     head = "SUCCESS" if res["success"] else "FAILURE"
     source = f"flow from {video}" if video is not None else f"{flow} flow"
-    print(f"{head}: Push-T (seed {initial_state}, {dynamics} dynamics, {observation} observation, {source}), "
+    print(f"{head}: Push-T (seed {initial_state}, {dynamics} dynamics, {observation} observation, {source}, "
+          f"{'ORACLE' if oracle else 'non-oracle'} perception, stop: {res['stop']}), "
           f"{100 * res['position_error']:.1f} cm and {np.degrees(res['angle_error']):.1f} deg from the goal after "
           f"{res['pushes']} pushes, {summary['total_s']:.1f} s")
     print(f"artefacts in {out}: " + ", ".join(summary["artifacts"]))

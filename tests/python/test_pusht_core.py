@@ -158,16 +158,25 @@ def test_collect_tracks_particles_by_sim_pose(tmp_path):
 
 
 def test_episode_and_cli(tmp_path, capsys):
-    r = run_episode(HeuristicModel(), 0, 0, r=32, max_pushes=3, observation="sim-state", flow="scripted-sim-state")
+    r = run_episode(HeuristicModel(), 0, 0, r=32, max_pushes=3, observation="sim-state", flow="scripted-sim-state",
+                    oracle=True)
     assert r["observation"] == "sim-state" and r["flow"] == "scripted-sim-state"
     assert 1 <= r["pushes"] <= 3 and isinstance(r["success"], bool)
+    assert r["perception"]["oracle"] is True and r["stop"] in ("push limit", "success (oracle)")
+    with pytest.raises(ValueError, match="needs the oracle"):  # the simulator's pose is the oracle's
+        run_episode(HeuristicModel(), 0, 0, observation="sim-state", flow="scripted-sim-state")
     from d2f.cli import main
 
     assert main(["pusht", "eval", "--dynamics", "heuristic", "--trials", "1", "--r", "16", "--max-pushes", "2",
-                 "--observation", "sim-state", "--flow", "scripted-sim-state", "--quiet", "--out", str(tmp_path)]) == 0
+                 "--observation", "sim-state", "--flow", "scripted-sim-state", "--oracle", "--quiet",
+                 "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "sim-state (privileged)" in out and "scripted-sim-state (privileged)" in out and "| heuristic |" in out
+    assert "perception: ORACLE" in out and "sim-state (oracle)" in out and "scripted-sim-state (scripted)" in out
+    assert "| heuristic |" in out
     assert (tmp_path / "table.md").is_file() and (tmp_path / "results.json").is_file()
+    assert main(["pusht", "eval", "--dynamics", "heuristic", "--trials", "1", "--observation", "sim-state",
+                 "--out", str(tmp_path)]) == 2
+    assert "needs --oracle" in capsys.readouterr().err
 
 
 def test_particle_model_loss_falls_and_predicts_tracked_points(tmp_path, world):

@@ -5,8 +5,10 @@ using all objects' poses from the simulator").
 Episodes start from the scene's random T pose (scene seed = ``seed`` + episode); each makes up to
 ``pushes_per_episode`` contact-making pushes (sampled against the T's footprint at its simulator pose —
 privileged, for data only) and restarts early when the T leaves the platform. Particles are observed
-from the four rendered cameras; their positions after the push are the privileged tracking: T
-particles moved by the T's simulator pose change, the rest static.
+from the four rendered cameras, the T's flagged by the renderer's segmentation; their positions after
+the push are the privileged tracking: T particles moved by the T's simulator pose change, the rest
+static. All of it reads the simulator in the episode's oracle role ``"data"`` (`d2f.sim.oracle`, issue
+12): the one place outside the dreamer and the judge where the pipeline's code may.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ def collect_transitions(n: int, seed: int = 0, *, scene="push_t", pushes_per_epi
     and with ``particles``: feats (P,9) [xyz, rgb, normal] of all transitions' particles, xyz_after
     (P,3), is_object (P,) and offsets (n+1,) delimiting each transition's rows."""
     import d2f.sim
+    from d2f.pusht.perception import Perception
+    from d2f.sim.oracle import SimOracle
 
     if n < 1:
         raise ValueError(f"expected n >= 1, got {n}")
@@ -45,22 +49,20 @@ def collect_transitions(n: int, seed: int = 0, *, scene="push_t", pushes_per_epi
     out = {k: [] for k in ("pose_before", "pose_after", "push", "episode", "feats", "xyz_after", "is_object")}
     offsets = [0]
     episode, world, k = -1, None, pushes_per_episode
+    sim = perception = None
     while len(out["push"]) < n:
         if world is None or k >= pushes_per_episode:
             episode += 1
             world, k = d2f.sim.World.from_scene(scene, seed=seed + episode), 0
-        T0 = np.asarray(world.body_pose("tblock"))
-        p0 = pose2d(T0)
-        push = sample_pushes(shape, p0, 1, seed=int(rng.integers(2 ** 31)))[0]
-        if particles:
-            obs = observe_particles(world, shape, seed=int(rng.integers(2 ** 31)))
-        res = Push.from_array(push).execute(world)
+            sim = SimOracle(world)
+            perception = Perception(shape, oracle=sim, role="data")
+        with sim.role("data"):
+            step = _transition(world, sim, perception, shape, rng, particles)
         k += 1
-        T1 = np.asarray(world.body_pose("tblock"))
-        p1 = pose2d(T1)
-        if str(res.status) != "ActionStatus.completed" or not _on_platform(shape, p1):
+        if step is None:
             k = pushes_per_episode  # restart: the T left the board or the push did not run
             continue
+        p0, p1, push, obs, T0, T1 = step
         out["pose_before"].append(p0)
         out["pose_after"].append(p1)
         out["push"].append(push)
@@ -80,6 +82,21 @@ def collect_transitions(n: int, seed: int = 0, *, scene="push_t", pushes_per_epi
         data.update(feats=np.concatenate(out["feats"]), xyz_after=np.concatenate(out["xyz_after"]),
                     is_object=np.concatenate(out["is_object"]), offsets=np.asarray(offsets, dtype=np.int64))
     return data
+
+
+def _transition(world, sim, perception, shape: TShape, rng, particles: bool):
+    """One random push in ``world`` (inside the ``"data"`` role): (pose before, pose after, push,
+    particles before, T before, T after), or None when the push did not run or the T left the board."""
+    T0 = sim.body_pose("tblock")
+    p0 = pose2d(T0)
+    push = sample_pushes(shape, p0, 1, seed=int(rng.integers(2 ** 31)))[0]
+    obs = observe_particles(world, shape, seed=int(rng.integers(2 ** 31)), perception=perception) if particles else None
+    res = Push.from_array(push).execute(world)
+    T1 = sim.body_pose("tblock")
+    p1 = pose2d(T1)
+    if str(res.status) != "ActionStatus.completed" or not _on_platform(shape, p1):
+        return None
+    return p0, p1, push, obs, T0, T1
 
 
 def save_transitions(path, data: dict, meta: dict) -> None:

@@ -1,29 +1,39 @@
 """Push-T episodes and the dynamics ablation (paper Sec. IV, Table "Dynamics model ablation": 10
 initial states x 10 seeds).
 
+The perception boundary (issue 12). Each episode builds its world and one `d2f.sim.oracle.SimOracle`
+over it, handed only to the dreamer (`d2f.pusht.dream`, role ``"dreamer"``) and the judge (role
+``"judge"``: success after the episode, and each push's true pose as a diagnostic that nothing reads
+back). The planner reads only the four cameras' RGB-D and calibration: the T is segmented from RGB-D
+(`d2f.pusht.segment`), its pose registered from its points (`d2f.pusht.observe.estimate_pose`), and
+the replanning loop stops when the planner's own estimate of the T is within the task's tolerance
+(the scene file's, paper: 2 cm and 15 deg) or at the push limit; then the judge decides.
+
+``oracle=True`` (``--oracle``) keeps the shortcuts as a named upper bound: the renderer's segmentation
+for the T's points, particles and tracked pixels, the dream's metric depth and masks for the flow,
+the simulator's success test as the stop, and it allows ``observation="sim-state"``. Every result
+carries a ``perception`` record saying which.
+
 Observation and flow modes are named in every result:
 
-* ``observation="sim-state"`` (privileged): the scene's particles are observed once from the four
-  rendered cameras, then after each push the T's are moved by the T's simulator pose — standing in
-  for the paper's online CoTracker3 tracking lifted with depth (and for re-observing the scene the
-  particle model takes as input).
+* ``observation="rendered"`` (default): after every push the scene is rendered again from the four
+  cameras; the T's pose is registered to its segmented points and carries the flow's points; the
+  particle model gets the freshly observed scene particles.
 * ``observation="tracked"`` (the paper's way): the T's pose is registered once, at the start; during
   every push the task camera is rendered at 30 fps, the flow's points are tracked through it and lifted
   with the final depth, and the T's planar motion fitted to them carries the points
-  (`d2f.pusht.track`); the particle model gets freshly observed scene particles.
-* ``observation="rendered"``: after every push the scene is rendered again from the four cameras;
-  the T's pose is registered to its segmented points (`d2f.pusht.observe.estimate_pose`, the
-  renderer's segmentation standing in for SAM 2) and carries the T's particles; the particle model
-  gets the freshly observed scene particles. Only the success test reads the simulator.
+  (`d2f.pusht.track`); the particle model gets freshly observed scene particles. The planner's
+  estimate of the T is the pose fitted to the tracked points.
+* ``observation="sim-state"`` (oracle only): the T's pose read from the simulator; the scene's
+  particles observed once, then the T's moved by that pose.
 * ``flow="dreamed"`` (the default): the 3D object flow extracted by `d2f.flow` from the Push-T dream
-  (`d2f.pusht.dream`: the T sliding and rotating to the goal, rendered from the task camera, tracked
-  by Lucas–Kanade and lifted with the dream's depth). The planner follows the flow's own points,
-  visible at frame 0: their block-frame positions come from the T's pose observed at the start, and
-  after every push they are carried by the T's observed pose (simulator's or registered) — standing
-  in for the paper's online CoTracker3 tracking of the same points.
-* ``flow="scripted-sim-state"`` (privileged): the 3D object flow is the T's particles carried along a
-  straight-line pose interpolation from the initial to the goal pose (translation and shortest yaw
-  together), for fast ablations without perception.
+  (the T localised on I0 by the planner's segmentation, Lucas–Kanade tracks, rigid-mode lifting
+  against D0; under the oracle the renderer's mask and the dream's metric depth and masks). The
+  planner follows the flow's own points visible at frame 0: their block-frame positions come from
+  the T's pose observed at the start, and after every push they are carried by the T's observed pose.
+* ``flow="scripted-sim-state"`` (scripted, not from a video): the 3D object flow is the T's particles
+  carried along a straight-line pose interpolation from the T's observed initial pose to the goal
+  (translation and shortest yaw together), for fast ablations without a dream.
 """
 
 from __future__ import annotations
@@ -32,7 +42,7 @@ import time
 
 import numpy as np
 
-from d2f.pusht.dynamics import DynamicsModel
+from d2f.pusht.dynamics import DynamicsModel, fit_pose2d
 from d2f.pusht.particles import observe_particles
 from d2f.pusht.planner import LOOKAHEAD, plan_push
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
@@ -72,40 +82,67 @@ def scripted_flow(body_points, start, goal, frames: int = 60) -> tuple[np.ndarra
     return pts, np.ones(pts.shape[:2], dtype=bool)
 
 
+def _perception_record(perception, observation: str, flow: str, dreamed) -> dict:
+    """What the episode's perception was (issue 12): every result and summary carries it."""
+    rec = {"oracle": perception.oracle, "observation": observation, "segmentation": perception.segmentation}
+    prov = getattr(dreamed, "provenance", None) or {}
+    fp = prov.get("perception", {})
+    if flow == "dreamed":
+        rec["localizer"] = fp.get("localizer", prov.get("backends", {}).get("localize", "?"))
+        rec["depth"] = fp.get("depth", str(prov.get("backends", {}).get("depth", {}).get("backend", "?")))
+        if fp and fp.get("oracle") != perception.oracle:
+            rec["flow_oracle"] = fp.get("oracle")
+    else:
+        rec["localizer"] = "none (scripted flow from the observed initial pose)"
+        rec["depth"] = "none (scripted flow)"
+    rec["stop"] = ("the simulator's success test (oracle)" if perception.oracle else
+                   "the planner's own estimate of the T within the task tolerance")
+    return rec
+
+
 def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
                 max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60,
-                observation: str = "rendered", flow: str = "dreamed", dreamed=None, on_push=None) -> dict:
-    """One Push-T trial (observation ``sim-state`` or ``rendered``, flow ``dreamed`` or
-    ``scripted-sim-state``; see the module doc). ``dreamed``: the `d2f.flow.ObjectFlow` of this initial
-    state when already extracted (`d2f.pusht.dream.dreamed_flow`); ``frames`` is the scripted flow's
-    length; ``on_push(world, record)``, if given, is called before the first push (record None) and
-    after each push with that push's record.
+                observation: str = "rendered", flow: str = "dreamed", dreamed=None, on_push=None,
+                oracle: bool = False) -> dict:
+    """One Push-T trial (see the module doc for the modes). ``dreamed``: the `d2f.flow.ObjectFlow` of
+    this initial state when already extracted (`d2f.pusht.dream.dreamed_flow`, with the same
+    ``oracle``); ``frames`` is the scripted flow's length; ``on_push(world, record)``, if given, is
+    called before the first push (record None) and after each push with that push's record (it may
+    render the world's cameras). ``oracle``: the named upper bound (see the module doc).
 
-    Returns the outcome with ``steps``: per push its parameters, predicted cost [m], t*, subgoal frame
-    and the T's true pose (x, y, yaw) after it."""
+    Returns the judge's outcome (success, position and angle error) with ``stop`` (why the loop
+    ended), ``estimate`` (the planner's last pose estimate and its errors), ``perception`` and
+    ``steps``: per push its parameters, predicted cost [m], t*, subgoal frame, the planner's estimate
+    of the T after it and the T's true pose (the judge's diagnostic)."""
     import d2f.sim
-    from d2f.pusht.observe import estimate_pose, t_points
+    from d2f.pusht.observe import estimate_pose
+    from d2f.pusht.perception import Perception
+    from d2f.sim.oracle import SimOracle
 
     if observation not in OBSERVATIONS:
         raise ValueError(f"expected observation in {OBSERVATIONS}, got {observation!r}")
     if flow not in FLOWS:
         raise ValueError(f"expected flow in {FLOWS}, got {flow!r}")
-    rendered = observation in ("rendered", "tracked")
+    if observation == "sim-state" and not oracle:
+        raise ValueError("observation 'sim-state' reads the T's pose from the simulator: it needs the oracle (--oracle)")
     shape = TShape.from_scene(scene)
     world = d2f.sim.World.from_scene(scene, seed=initial_state)
+    sim = SimOracle(world)
+    perception = Perception(shape, oracle=sim if oracle else None)
 
-    def pose_now() -> np.ndarray:  # the initial pose, and after each push in the rendered/sim-state modes
-        if rendered:
-            return pose_from_2d(estimate_pose(t_points(world, shape), shape))
-        return np.asarray(world.body_pose("tblock"))
+    def pose_now() -> np.ndarray:  # the T's pose as the planner knows it
+        if observation == "sim-state":
+            with sim.role("oracle"):
+                return sim.body_pose("tblock")
+        return pose_from_2d(estimate_pose(perception.t_points(world), shape))
 
     T0 = pose_now()
-    obs = observe_particles(world, shape, seed=seed)
+    obs = observe_particles(world, shape, seed=seed, perception=perception)
     if flow == "dreamed":
         if dreamed is None:
-            from d2f.pusht.dream import dreamed_flow
+            from d2f.pusht.dream import dream_and_flow
 
-            dreamed = dreamed_flow(initial_state, scene=scene)
+            dreamed = dream_and_flow(initial_state, scene=scene, oracle=oracle, world=world, sim=sim)[1]
         keep = dreamed.visible[0]
         if keep.sum() < 3:
             raise ValueError(f"the dreamed flow of initial state {initial_state} has {int(keep.sum())} points at frame 0")
@@ -120,22 +157,33 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     rng = np.random.default_rng([initial_state, seed])
     pushes, plan_s, steps = 0, 0.0, []
     tracker, xyz, lost = None, _transform(T0, body), 0
+    T, estimate = T0, pose2d(T0)
     if observation == "tracked":
         from d2f.pusht.track import PushTracker
 
-        tracker = PushTracker(world)
-    res = world.success()
+        tracker = PushTracker(world, perception=perception)
+
+    def done() -> bool:
+        if oracle:
+            with sim.role("oracle"):
+                return bool(sim.success().success)
+        return shape.at_goal(estimate)
+
     if on_push is not None:
         on_push(world, None)
-    while not res.success and pushes < max_pushes:
-        T = T0
-        if tracker is None and pushes > 0:
-            T = pose_now()
-            xyz = _transform(T, body)  # the T's points carried by its pose (simulator's or registered)
+    stop = None
+    while True:
+        if done():
+            stop = "success (oracle)" if oracle else "estimate within tolerance"
+            break
+        if pushes >= max_pushes:
+            stop = "push limit"
+            break
         if hasattr(model, "observe"):  # the particle model's view of the scene
-            if rendered:
-                model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes))
-            else:  # moved like the T's points (privileged)
+            if observation != "sim-state":
+                model.observe(obs if pushes == 0 else observe_particles(world, shape, seed=seed + pushes,
+                                                                        perception=perception))
+            else:  # moved like the T's points (oracle)
                 model.observe(_moved(obs, T @ np.linalg.inv(T0)))
         t = time.perf_counter()
         step = plan_push(model, xyz, points, vis, shape, body_points=body, r=r, lookahead=lookahead,
@@ -144,38 +192,83 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         if tracker is not None:
             tr = tracker.push(step.push, xyz)
             xyz, lost = tr.xyz, lost + (not tr.ok)
+            estimate = fit_pose2d(body, xyz)
         else:
             step.push.execute(world)
+            try:
+                T = pose_now()
+            except ValueError as e:  # the T out of the cameras' sight (off the board): nothing to plan on
+                pushes += 1
+                steps.append(_record(step, None, sim))
+                stop = f"T lost: {e}"
+                break
+            xyz = _transform(T, body)  # the T's points carried by its observed pose
+            estimate = pose2d(T)
         pushes += 1
-        res = world.success()
-        steps.append({"push": [round(float(v), 5) for v in step.push.as_array()], "cost": round(step.cost, 5),
-                      "t_star": step.t_star, "subgoal": step.subgoal,
-                      "pose_after": [round(float(v), 5) for v in pose2d(np.asarray(world.body_pose("tblock")))]})
+        steps.append(_record(step, estimate, sim))
         if on_push is not None:
             on_push(world, steps[-1])
+    with sim.role("judge"):
+        res = sim.success()
+    est_err = shape.goal_error(estimate)
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
-            "position_error": float(res.value), "angle_error": float(res.value2),
+            "position_error": float(res.value), "angle_error": float(res.value2), "stop": stop,
+            "estimate": {"pose": [round(float(v), 5) for v in estimate], "position_error": round(est_err[0], 5),
+                         "angle_error": round(est_err[1], 5)},
             "plan_s_per_push": plan_s / max(pushes, 1), "observation": observation, "flow": flow,
-            "flow_frames": int(points.shape[0]), "steps": steps,
-            **({"tracking_failures": lost} if tracker is not None else {})}
+            "flow_frames": int(points.shape[0]), "perception": _perception_record(perception, observation, flow, dreamed),
+            "steps": steps, **({"tracking_failures": lost} if tracker is not None else {})}
+
+
+def _record(step, estimate, sim) -> dict:
+    with sim.role("judge"):  # the true pose: a diagnostic for the record, never read back by the planner
+        true = pose2d(sim.body_pose("tblock"))
+    return {"push": [round(float(v), 5) for v in step.push.as_array()], "cost": round(step.cost, 5),
+            "t_star": step.t_star, "subgoal": step.subgoal,
+            "pose_estimate": None if estimate is None else [round(float(v), 5) for v in estimate],
+            "pose_after": [round(float(v), 5) for v in true]}
+
+
+def _fmt_error(e: dict) -> str:
+    return f"{e.get('type', 'Error')}: {e.get('message', '')}".replace("|", "/").replace("\n", " ")[:160]
 
 
 def ablation_table(results: dict[str, list[dict]]) -> str:
-    """A markdown table: one row per dynamics model over its trials."""
-    def named(key, privileged):
-        modes = sorted({r[key] for rs in results.values() for r in rs})
-        return ", ".join(f"{m} (privileged)" if m == privileged else m for m in modes)
+    """A markdown table: one row per dynamics model over its trials; a trial that raised counts as a
+    failure and is listed under the table with its error. The heading says whether perception was
+    oracle."""
+    rows = [r for rs in results.values() for r in rs]
+    ran = [r for r in rows if "error" not in r]
 
-    lines = [f"Push-T dynamics ablation (observation: {named('observation', 'sim-state')}; "
-             f"flow: {named('flow', 'scripted-sim-state')})",
-             "", "| dynamics | success | mean pushes | median pos err [cm] | median angle err [deg] | plan s/push |",
-             "|---|---|---|---|---|---|"]
+    def named(key, privileged):
+        modes = sorted({r[key] for r in ran})
+        return ", ".join(f"{m} ({privileged[1]})" if m == privileged[0] else m for m in modes) or "?"
+
+    oracle = sorted({bool(r.get("perception", {}).get("oracle", False)) for r in rows})
+    label = {(False,): "non-oracle (the T segmented from RGB-D, stop on the planner's estimate)",
+             (True,): "ORACLE (simulator segmentation, dream depth and masks, stop on the simulator's success: an upper bound)"}
+    lines = [f"Push-T dynamics ablation — perception: {label.get(tuple(oracle), 'mixed oracle and non-oracle')} "
+             f"(observation: {named('observation', ('sim-state', 'oracle'))}; "
+             f"flow: {named('flow', ('scripted-sim-state', 'scripted'))})",
+             "", "| dynamics | success | errors | mean pushes | median pos err [cm] | median angle err [deg] | plan s/push |",
+             "|---|---|---|---|---|---|---|"]
+    errors = []
     for name, rs in results.items():
-        ok = sum(r["success"] for r in rs)
-        lines.append(f"| {name} | {ok}/{len(rs)} | {np.mean([r['pushes'] for r in rs]):.1f} | "
-                     f"{100 * np.median([r['position_error'] for r in rs]):.1f} | "
-                     f"{np.degrees(np.median([r['angle_error'] for r in rs])):.1f} | "
-                     f"{np.mean([r['plan_s_per_push'] for r in rs]):.3f} |")
+        ok = sum(bool(r.get("success")) for r in rs)
+        good = [r for r in rs if "error" not in r]
+        bad = [r for r in rs if "error" in r]
+        errors += [(name, r) for r in bad]
+        if good:
+            lines.append(f"| {name} | {ok}/{len(rs)} | {len(bad)} | {np.mean([r['pushes'] for r in good]):.1f} | "
+                         f"{100 * np.median([r['position_error'] for r in good]):.1f} | "
+                         f"{np.degrees(np.median([r['angle_error'] for r in good])):.1f} | "
+                         f"{np.mean([r['plan_s_per_push'] for r in good]):.3f} |")
+        else:
+            lines.append(f"| {name} | {ok}/{len(rs)} | {len(bad)} | — | — | — | — |")
+    if errors:
+        lines += ["", "Trials that raised (counted as failures):", ""]
+        lines += [f"- {name} trial {r.get('trial', '?')} (state {r.get('initial_state')}, seed {r.get('seed')}): "
+                  f"{_fmt_error(r['error'])}" for name, r in errors]
     return "\n".join(lines)
 
 

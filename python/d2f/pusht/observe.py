@@ -1,7 +1,8 @@
-"""The T's pose from rendered RGB-D (the non-privileged ``rendered`` observation mode).
+"""The T's pose from rendered RGB-D (the ``rendered`` observation mode).
 
-The four cameras' fused points labelled as the T (the renderer's segmentation stands in for the
-paper's SAM 2 masks) are thinned to 3 mm voxels; the top face's points give a first pose by their
+The four cameras' fused points that perception finds on the T (`d2f.pusht.segment`: above the board's
+RANSAC plane within the T's height, no simulator segmentation; the renderer's under ``--oracle``) are
+thinned to 3 mm voxels; the top face's points give a first pose by their
 moments (centroid, principal axis, the sign from the third moment: the bar's side is heavier), and
 a few iterations of planar ICP, matching both ways between the points and a dense grid of the T's
 top face, refine it.
@@ -18,16 +19,12 @@ from d2f.pusht.shape import TShape
 __all__ = ["estimate_pose", "t_points"]
 
 
-def t_points(world, shape: TShape, *, stride: int = 2, body: str = "tblock") -> np.ndarray:
-    """(N,3) fused camera points labelled as the T, on the platform, thinned to 3 mm voxels."""
-    from d2f.sim import fused_point_cloud
+def t_points(world, shape: TShape, *, stride: int = 2, perception=None) -> np.ndarray:
+    """(N,3) the fused camera points of the T, on the platform, thinned to 3 mm voxels; ``perception``
+    (`d2f.pusht.perception.Perception`, default: the T segmented from RGB-D) says which are the T's."""
+    from d2f.pusht.perception import Perception
 
-    fused = fused_point_cloud(world, stride=stride, segmentation=True)
-    pts = fused["points"][fused["seg"] == world.segmentation_id(body)]
-    pts = pts[cloud.crop_box(np.ascontiguousarray(pts), shape.platform_lower, shape.platform_upper)]
-    if len(pts) < 20:
-        raise ValueError(f"the cameras see only {len(pts)} points of the T")
-    return np.ascontiguousarray(pts[cloud.voxel_downsample(pts, 0.003, 0)])
+    return (perception or Perception(shape)).t_points(world, stride=stride)
 
 
 def _knn2(ref, q):

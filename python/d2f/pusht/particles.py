@@ -25,8 +25,9 @@ VOXEL = 0.015  # paper appendix: one particle per 1.5 cm cube
 
 @dataclass
 class Particles:
-    """Scene particles: xyz (N,3) [m], rgb (N,3) float in [0,1], normals (N,3) unit, seg (N,) the
-    renderer's segmentation id of each particle's source pixel, object (N,) bool: on the T-block."""
+    """Scene particles: xyz (N,3) [m], rgb (N,3) float in [0,1], normals (N,3) unit, seg (N,) a label
+    of each particle's source point (1 on the T, 0 elsewhere: the T as perception segments it, or as
+    the renderer's segmentation has it under an oracle), object (N,) bool: on the T-block."""
 
     xyz: np.ndarray
     rgb: np.ndarray
@@ -57,28 +58,31 @@ def push_features(xyz, rgb, normals, push) -> np.ndarray:
 
 
 def observe_particles(world, shape: TShape | None = None, *, cameras=None, voxel: float = VOXEL,
-                      seed: int = 0, stride: int = 2, k_normals: int = 12, object_body: str = "tblock") -> Particles:
+                      seed: int = 0, stride: int = 2, k_normals: int = 12, perception=None) -> Particles:
     """Particles of the scene now: fused cameras (all of the scene's, four for Push-T), cropped to the
-    platform box, one random point per occupied ``voxel`` cube (seeded), PCA normals facing up.
+    platform box, one random point per occupied ``voxel`` cube (seeded), PCA normals facing up. Which
+    are on the T comes from ``perception`` (a `d2f.pusht.perception.Perception`; default: the T
+    segmented from the cameras' RGB-D, no simulator truth).
 
     Raises ValueError when no point falls on the platform.
     """
-    from d2f.sim import fused_point_cloud
+    from d2f.pusht.perception import Perception
 
     if not voxel > 0:
         raise ValueError(f"expected voxel > 0, got {voxel}")
     shape = TShape.from_scene(world.scene_name) if shape is None and hasattr(world, "scene_name") and world.scene_name.endswith(".yaml") else shape
     shape = TShape.from_scene("push_t") if shape is None else shape
-    fused = fused_point_cloud(world, cameras, stride=stride, segmentation=True)
+    perception = Perception(shape) if perception is None else perception
+    fused = perception.fused(world, stride, cameras)
     pts = fused["points"]
     keep = np.asarray(cloud.crop_box(pts, shape.platform_lower, shape.platform_upper), dtype=np.int64)
     if len(keep) == 0:
         raise ValueError("no point of the fused cloud lies on the platform")
-    pts, cols, seg = pts[keep], fused["colors"][keep], fused["seg"][keep]
+    pts, cols, on_t = pts[keep], fused["colors"][keep], fused["t"][keep]
     idx = cloud.voxel_downsample(pts, voxel, seed)
-    pts, cols, seg = np.ascontiguousarray(pts[idx]), cols[idx], seg[idx]
+    pts, cols, on_t = np.ascontiguousarray(pts[idx]), cols[idx], on_t[idx]
     viewpoint = np.array([(shape.platform_lower[0] + shape.platform_upper[0]) / 2,
                           (shape.platform_lower[1] + shape.platform_upper[1]) / 2, 1.0])
     normals = cloud.estimate_normals(pts, min(k_normals, len(pts)), viewpoint)
-    obj_id = world.segmentation_id(object_body)
-    return Particles(pts, cols.astype(np.float64) / 255.0, np.asarray(normals), seg.astype(np.int32), seg == obj_id)
+    return Particles(pts, cols.astype(np.float64) / 255.0, np.asarray(normals), on_t.astype(np.int32), on_t)
+

@@ -40,7 +40,8 @@ def pose_from_2d(p, z: float = 0.0) -> np.ndarray:
 @dataclass(frozen=True)
 class TShape:
     """Footprint of the T: rectangles (centre (K,2), half sizes (K,2)) [m] in the block frame, the
-    block's height [m] and the goal pose (x, y, yaw) from the scene's task."""
+    block's height [m], the goal pose (x, y, yaw) from the scene's task and its tolerances (the task's
+    ``position_tolerance`` [m] and ``angle_tolerance`` [rad]; paper: 2 cm and 15 deg)."""
 
     centres: np.ndarray
     halves: np.ndarray
@@ -49,6 +50,8 @@ class TShape:
     platform_lower: np.ndarray  # (3) [m] box of the wooden platform's top layer where particles live
     platform_upper: np.ndarray
     pusher_radius: float
+    position_tolerance: float = 0.02
+    angle_tolerance: float = float(np.radians(15.0))
 
     @classmethod
     def from_scene(cls, scene="push_t", body: str = "tblock") -> "TShape":
@@ -74,11 +77,24 @@ class TShape:
         top = pc[2] + ph[2]
         goal_xyz = data["task"]["goal"]["xyz"]
         goal_yaw = data["task"]["goal"].get("rpy", [0, 0, 0])[2]
+        # the scene's tolerances, else the simulator's defaults (paper, Experiments "Tasks": 2 cm, 15 deg)
+        tol = (float(data["task"].get("position_tolerance", 0.02)),
+               float(data["task"].get("angle_tolerance", np.radians(15.0))))
         return cls(np.asarray(centres, float), np.asarray(halves, float), float(height),
                    np.array([goal_xyz[0], goal_xyz[1], goal_yaw], float),
                    np.array([pc[0] - ph[0], pc[1] - ph[1], top - 0.005]),
                    np.array([pc[0] + ph[0], pc[1] + ph[1], top + 0.1]),
-                   float(data.get("pusher", {}).get("radius", 0.012)))
+                   float(data.get("pusher", {}).get("radius", 0.012)), *tol)
+
+    def goal_error(self, pose) -> tuple[float, float]:
+        """(position [m], |yaw| [rad]) of a planar pose (x, y, yaw) from the goal."""
+        p = np.asarray(pose, dtype=np.float64)
+        return float(np.hypot(*(p[:2] - self.goal[:2]))), float(abs(wrap_angle(p[2] - self.goal[2])))
+
+    def at_goal(self, pose) -> bool:
+        """Whether a planar pose is within the task's tolerances of the goal."""
+        d, a = self.goal_error(pose)
+        return d <= self.position_tolerance and a <= self.angle_tolerance
 
     def distance(self, pose, q) -> np.ndarray:
         """Distance [m] from world points q (..., 2) to the footprint at ``pose`` (x, y, yaw); 0 inside."""

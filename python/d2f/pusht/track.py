@@ -4,8 +4,8 @@ to track its motion, and once the push is completed, the tracked points are lift
 
 The task camera is rendered every ``every`` simulation steps while the pusher moves (30 fps at the
 default 8 steps of 1/240 s) and once after it is parked. The flow's points the camera sees before the
-push (in the image, not occluded by more than ``occlusion_m``, on the T's mask — the renderer's
-segmentation standing in for SAM 2) are tracked by Lucas–Kanade (`d2f.flow.LucasKanade`, the offline
+push (in the image, not occluded by more than ``occlusion_m``, on the T's mask — the T segmented from
+the image's depth, `d2f.pusht.segment`, or the renderer's segmentation under ``--oracle``) are tracked by Lucas–Kanade (`d2f.flow.LucasKanade`, the offline
 stand-in for CoTracker3) and lifted with the final depth where they still lie on the T. The T is
 rigid, so the planar motion fitted to the tracked points (least squares, outliers beyond
 ``inlier_m`` dropped and refitted) carries all of them, the ones lost under the pusher included.
@@ -46,11 +46,12 @@ def _apply(motion, xyz) -> np.ndarray:
 
 
 class PushTracker:
-    """Executes pushes in ``world`` while tracking points on ``body`` in camera ``camera`` (see the module
-    doc). ``min_points``: fewest inliers to accept a fit."""
+    """Executes pushes in ``world`` while tracking points on the T in camera ``camera`` (see the module
+    doc). ``min_points``: fewest inliers to accept a fit; ``perception``: a
+    `d2f.pusht.perception.Perception` that finds the T's pixels (default: segmented from RGB-D)."""
 
-    def __init__(self, world, *, camera: str = "front", body: str = "tblock", every: int = 8, tracker=None,
-                 occlusion_m: float = 0.01, inlier_m: float = 0.01, min_points: int = 6):
+    def __init__(self, world, *, camera: str = "front", every: int = 8, tracker=None, occlusion_m: float = 0.01,
+                 inlier_m: float = 0.01, min_points: int = 6, perception=None):
         from d2f.flow import Camera, LucasKanade
 
         if every < 1 or occlusion_m <= 0 or inlier_m <= 0 or min_points < 3:
@@ -59,12 +60,19 @@ class PushTracker:
         self.world, self.every = world, int(every)
         self.cam = world.camera(camera)
         self.camera = Camera.of(self.cam)
-        self.body_id = world.segmentation_id(body)
+        if perception is None:
+            from d2f.pusht.perception import Perception
+            from d2f.pusht.shape import TShape
+
+            perception = Perception(TShape.from_scene(world.scene_name))
+        self.perception = perception
         self.tracker = tracker or LucasKanade()
         self.occlusion_m, self.inlier_m, self.min_points = float(occlusion_m), float(inlier_m), int(min_points)
 
-    def visible_pixels(self, xyz, view) -> tuple[np.ndarray, np.ndarray]:
-        """(uv (N,2) [px], seen (N,) bool) of points ``xyz`` in a rendered ``view`` of the camera."""
+    def visible_pixels(self, xyz, view, mask=None) -> tuple[np.ndarray, np.ndarray]:
+        """(uv (N,2) [px], seen (N,) bool) of points ``xyz`` in a rendered ``view`` of the camera;
+        ``mask``: the T's pixels in it (default: perception's)."""
+        mask = self.perception.mask(view, self.cam) if mask is None else mask
         pc = self.camera.robot_to_cam(np.asarray(xyz, dtype=np.float64))
         uv = self.camera.project(pc)
         H, W = view.depth.shape
@@ -72,7 +80,7 @@ class PushTracker:
         seen = (pc[:, 2] > 0) & (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
         i = np.nonzero(seen)[0]
         d = view.depth[px[i, 1], px[i, 0]]
-        seen[i] = (d > 0) & (np.abs(d - pc[i, 2]) < self.occlusion_m) & (view.seg[px[i, 1], px[i, 0]] == self.body_id)
+        seen[i] = (d > 0) & (np.abs(d - pc[i, 2]) < self.occlusion_m) & mask[px[i, 1], px[i, 0]]
         return uv, seen
 
     def push(self, push, xyz) -> TrackResult:
@@ -95,7 +103,8 @@ class PushTracker:
         H, W = after.depth.shape
         ok &= (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
         k = np.nonzero(ok)[0]
-        ok[k] = (after.seg[px[k, 1], px[k, 0]] == self.body_id) & (after.depth[px[k, 1], px[k, 0]] > 0)
+        on_t = self.perception.mask(after, self.cam)
+        ok[k] = on_t[px[k, 1], px[k, 0]] & (after.depth[px[k, 1], px[k, 0]] > 0)
         k = np.nonzero(ok)[0]
         if len(k) < self.min_points:
             return TrackResult(xyz, np.zeros(3), len(idx), len(k), 0, False)
