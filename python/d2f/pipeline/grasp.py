@@ -133,7 +133,7 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
                                   seeds=seeds, seed=seed)
 
 
-def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, radius: float = 0.02, tie_m: float = 0.005,
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, radius: float = 0.02, tie_m: float = 0.005,
                 limit: int = 6) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
@@ -142,7 +142,9 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, radius: float =
     the earliest frame, then the others within ``radius`` of the thumb there, nearest first. Otherwise
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
     ``tie_m`` of that distance tie, and among them an articulated part's grasp where the flow moves the
-    most comes first (farthest from its hinge or rail: the handle), a rigid object's nearest its centre.
+    most comes first (farthest from its hinge or rail: the handle); for a rigid object, grasps whose
+    approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then the
+    best antipodal ``scores`` (to 0.01), then nearest its centre.
     Raises ValueError without candidates or movable points.
     """
     from d2f.tasks.grasp_selection import select_grasp
@@ -160,7 +162,7 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, radius: float =
         order = [choice.index] + rest
         return order, ["thumb"] * len(order), choice.timestep
     d = np.linalg.norm(g[:, None, :] - movable[None, :, :], axis=2).min(axis=1)
-    tied = np.nonzero(d <= d.min() + tie_m)[0]
+    tied = np.nonzero(d <= d.min() + (tie_m if articulated else max(tie_m, radius)))[0]
     if articulated:
         # how far the flow near each grasp moves over the video (the lever arm about the joint)
         P, V = flow.points, flow.visible
@@ -175,8 +177,15 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, radius: float =
             key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
         tied = tied[np.argsort(key, kind="stable")]
     else:
+        # a rigid object: "typically fine to grasp at any stable position" — vertical grasps first (the
+        # paper adds its top-down virtual camera for them: on a table they reach below the object's
+        # centre and hold against gravity), then the best antipodal score (AnyGrasp's own order), then
+        # nearest the object's centre
         c = movable.mean(axis=0)
-        tied = tied[np.argsort(np.linalg.norm(g[tied] - c, axis=1), kind="stable")]
+        sc = np.zeros(len(g)) if scores is None else np.asarray(scores, dtype=np.float64)
+        up = np.zeros(len(g)) if approaches is None else -np.asarray(approaches, dtype=np.float64)[:, 2]
+        vertical = (up > np.cos(np.radians(30.0))).astype(float)
+        tied = tied[np.lexsort((np.linalg.norm(g[tied] - c, axis=1), -np.round(sc[tied], 2), -vertical[tied]))]
     order = [int(i) for i in tied[:limit]]
     rest = [int(i) for i in np.argsort(d) if int(i) not in order][: max(0, limit - len(order))]
     order += rest
@@ -235,7 +244,8 @@ def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, g
     if not cands:
         raise ValueError("no collision-free grasp candidate on the object")
     centers = np.array([np.asarray(g.pose)[:3, 3] for g in cands])
-    order, reasons, t = rank_grasps(centers, flow, articulated=articulated)
+    order, reasons, t = rank_grasps(centers, flow, articulated=articulated, scores=[float(g.score) for g in cands],
+                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands])
     return GraspSet(poses=np.array([np.asarray(g.pose) for g in cands]), widths=np.array([float(g.width) for g in cands]),
                     scores=np.array([float(g.score) for g in cands]), views=[str(g.view.name) for g in cands],
                     order=order, reasons=reasons,

@@ -39,7 +39,8 @@ class RunOptions:
     (None: the flow default); ``steps``: plan steps; ``rollout_fps``: rollout video rate (0: none);
     ``video``: a file for the ``file`` generator; ``max_evaluations``: optimiser budget;
     ``oracle``: simulator truth stands in for perception (an upper bound, named in the summary);
-    ``depth``: ``"rigid"`` (PnP against D0) or ``"video"`` (the dream's relative depth, aligned);
+    ``depth``: ``"auto"`` (the video's relative depth aligned to D0 when it has one — the sim dreamer's
+    does — else rigid mode), ``"video"`` or ``"rigid"`` (PnP of the tracks against D0);
     ``hand``: look for the hand's thumb with mediapipe; ``scene``: a scene file instead of the task's."""
 
     generator: str = "sim"
@@ -55,7 +56,7 @@ class RunOptions:
     speed: float = 0.3            # fraction of the velocity and acceleration limits the plan is timed at
     write_artifacts: bool = True
     oracle: bool = False
-    depth: str = "rigid"
+    depth: str = "auto"
     hand: bool = True
     scene: str | None = None
 
@@ -84,7 +85,7 @@ def _perception(opts: RunOptions, click=None):
                           obstacles="oracle: D0 of the other segmented bodies; the table at its true height")
     return Perception(oracle=False, localizer="depth-region: the click grown over D0 above the RANSAC table plane",
                       depth="rigid: PnP of the 2D tracks against D0, per part (movable-part filter)" if opts.depth == "rigid"
-                      else "video: the dream's relative depth, scale-and-shift aligned to D0",
+                      else "video: the dream's relative depth video, scale-and-shift aligned to D0 (rigid PnP for a video without one)",
                       hand="mediapipe on the video's frames; else the nearest grasp to the movable part" if opts.hand
                       else "none: the nearest grasp to the movable part",
                       grasp_cloud="D0 inside the localised mask (its moving part's pixels by the movable-part filter)",
@@ -117,8 +118,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         raise ValueError("the 'file' video generator needs --video PATH")
     if opts.generator == "file" and not Path(opts.video).exists():
         raise ValueError(f"no video at {opts.video}")
-    if opts.depth not in ("rigid", "video"):
-        raise ValueError(f"expected depth 'rigid' or 'video', got {opts.depth!r}")
+    if opts.depth not in ("auto", "rigid", "video"):
+        raise ValueError(f"expected depth 'auto', 'rigid' or 'video', got {opts.depth!r}")
     scene = opts.scene or spec.scene
     out = Path(out) if out is not None else None
     say = log or (lambda msg: None)
@@ -158,7 +159,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
 
         with stage("video"):
             if opts.generator == "sim":
-                depth_kind = "metric" if opts.oracle else ("relative" if opts.depth == "video" else "none")
+                depth_kind = "metric" if opts.oracle else ("none" if opts.depth == "rigid" else "relative")
                 gen = SimDreamer(spec, seed, frames=opts.frames, fps=opts.fps, camera=opts.camera, scene=scene,
                                  oracle=oracle, depth=depth_kind, report_thumb=opts.oracle)
             else:
@@ -237,7 +238,9 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                            "gripper_width_m": round(float(world.gripper_width), 4)}
             judge.held(driver.tcp_world(), S.execution)
             closed_on_nothing = world.gripper_width < 0.004
-            world.gripper_open(min(0.08, width), 0.4)  # no wider than it came in: a finger behind a handle would push the part back
+            # release: a rigid object fully; a part no wider than the grasp came in (a finger behind a
+            # handle would push the part back)
+            world.gripper_open(0.08 if not articulated else min(0.08, width), 0.4)
             S.execution["retreat_steps_done"] = _retreat(driver, robot, world)
             driver.step(int(1.0 / world.timestep))
             if closed_on_nothing:
@@ -296,7 +299,8 @@ def _flow(obs, video, spec: TaskSpec, oracle, opts: RunOptions, S, warn):
     S.perception = _perception(opts, click)
     try:
         loc = make_localizer(LocalizerSpec(point=click), obs)
-        flow = perceive_flow(obs, video, loc, num_points=opts.num_points, depth=opts.depth, hand=opts.hand,
+        depth = opts.depth if opts.depth != "auto" else ("video" if getattr(video, "depth", None) is not None else "rigid")
+        flow = perceive_flow(obs, video, loc, num_points=opts.num_points, depth=depth, hand=opts.hand,
                              object_name=spec.object, warn=warn)
     except ValueError as e:
         raise _Failure("flow", str(e)) from None
