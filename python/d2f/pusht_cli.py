@@ -160,7 +160,7 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
                         "the flow's points tracked through every push in the task camera (the paper's way, slower); "
                         "sim-state: the simulator's T pose (needs --oracle)")
     e.add_argument("--flow", choices=["dreamed", "scripted-sim-state"], default="dreamed",
-                   help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: privileged")
+                   help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: scripted from the observed initial pose to the goal, no video")
     e.add_argument("--checkpoint-dir", default=None, help="learned models' checkpoints (default: the shipped ones)")
     e.add_argument("--oracle", action="store_true",
                    help="oracle perception, a named upper bound: the simulator's shortcuts instead of perception (Push-T: "

@@ -134,7 +134,7 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
 
 
 def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, radius: float = 0.02, tie_m: float = 0.005,
-                limit: int = 6) -> tuple[list[int], list[str], int | None]:
+                limit: int = 8) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
 
@@ -162,7 +162,7 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
         order = [choice.index] + rest
         return order, ["thumb"] * len(order), choice.timestep
     d = np.linalg.norm(g[:, None, :] - movable[None, :, :], axis=2).min(axis=1)
-    tied = np.nonzero(d <= d.min() + (tie_m if articulated else max(tie_m, radius)))[0]
+    tied = np.nonzero(d <= d.min() + max(tie_m, radius))[0]
     if articulated:
         # how far the flow near each grasp moves over the video (the lever arm about the joint)
         P, V = flow.points, flow.visible

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grasp_window", "hand_contact_frame", "plan_flow"]
+__all__ = ["grasp_window", "hand_contact_frame", "plan_flow", "plan_longest"]
 
 
 def hand_contact_frame(flow_points, flow_visible, thumb, radius: float = 0.05) -> int | None:
@@ -37,20 +37,24 @@ def grasp_window(flow_points, flow_visible, thumb, t_grasp: int, near: float = n
     that were within ``near`` of it (default: all; their median distance to the thumb grows by more
     than ``leave`` m), or those points no longer move as one rigid body (median residual of the best
     rigid fit to the grasp frame above ``rigid_tol`` m; fewer than 3 tracked). The rigid-grasp model
-    holds only while the hand holds a rigid part (paper Sec. III-C). Returns (start, end), end exclusive."""
+    holds only while the hand holds a rigid part (paper Sec. III-C). Without a ``thumb`` (None) only the
+    rigidity test ends it; without ``t_grasp`` it is the whole flow. Returns (start, end), end exclusive."""
     T = flow_points.shape[0]
-    if thumb is None or t_grasp is None or not np.isfinite(thumb[t_grasp]).all():
+    if t_grasp is None:
         return 0, T
-    d0 = np.linalg.norm(flow_points[0] - thumb[t_grasp], axis=1)
+    has_thumb = thumb is not None and np.isfinite(thumb[t_grasp]).all()
+    if not has_thumb:  # no hand to watch: the rigidity test alone ends the window
+        thumb, near = None, np.inf
+    d0 = np.linalg.norm(flow_points[0] - (thumb[t_grasp] if has_thumb else 0.0), axis=1)
     sel = flow_visible[0] & flow_visible[t_grasp] & (d0 <= near)
     if sel.sum() < 3:
         return t_grasp, T
-    ref = np.linalg.norm(flow_points[t_grasp] - thumb[t_grasp], axis=1)
+    ref = np.linalg.norm(flow_points[t_grasp] - thumb[t_grasp], axis=1) if has_thumb else None
     for t in range(t_grasp + 1, T):
         v = sel & flow_visible[t]
         if v.sum() < 3 or _rigid_residual(flow_points[t_grasp, v], flow_points[t, v]) > rigid_tol:
             return t_grasp, t
-        if not np.isfinite(thumb[t]).all():
+        if not has_thumb or not np.isfinite(thumb[t]).all():
             continue
         grow = np.linalg.norm(flow_points[t, v] - thumb[t], axis=1) - ref[v]
         if float(np.median(grow)) > leave:
@@ -78,3 +82,75 @@ def plan_flow(robot, q0, points, visible, steps: int, joint_plan: dict, **option
     meta = dict(p.metadata, joint_plan="the optimiser's configurations (the resampled IK jumped: " + p.message + ")")
     return d2fplan.Plan(times=times, waypoints=qs, tcp_poses=tcp, joint_names=list(robot.joint_names), status="ok",
                         message="", optimisation=p.optimisation, metadata=meta)
+
+
+PREFIX_FRACTIONS = (1.0, 0.8, 0.65, 0.5, 0.35)
+
+
+def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, max_error_m: float = 0.015,
+                 min_frames: int = 4, **options):
+    """`plan_flow` over the longest prefix of the flow the arm can follow: the whole flow first, then
+    80, 65, 50 and 35 % of its frames, until a plan is ``ok`` with a mean point error under
+    ``max_error_m`` (the prefix a wrist at its joint limits cannot follow further is let go there —
+    an oven door that falls open once pulled past its balance). Returns (plan, frames used); the
+    whole flow's plan when no prefix does better (its status says why)."""
+    T = int(points.shape[0])
+    first = None
+    for f in PREFIX_FRACTIONS:
+        n = T if f == 1.0 else max(min_frames, int(round(f * T)))
+        if n >= T and f != 1.0:
+            continue
+        try:
+            p = plan_flow(robot, q0, points[:n], visible[:n], steps, joint_plan, **options)
+        except ValueError:
+            if f == 1.0:
+                raise
+            continue
+        err = float(np.nanmean(p.optimisation["mean_point_error"]))
+        p.metadata["flow_frames"] = n
+        if first is None:
+            first = (p, n)
+        if p.success and err <= max_error_m:
+            if n < T:
+                p.metadata["prefix"] = f"the first {n} of {T} flow frames (the rest beyond the arm's reach)"
+            return p, n
+    return first
+
+
+def _kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    U, _, Vt = np.linalg.svd((a - ca).T @ (b - cb))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return R, cb - R @ ca
+
+
+def rigid_inliers(points: np.ndarray, visible: np.ndarray, *, tol_m: float = 0.012, hypotheses: int = 64,
+                  seed: int = 0) -> np.ndarray:
+    """visible ∧ (the point moves with the part's dominant rigid motion): per frame, the rigid transform
+    from frame 0 with the most points within ``tol_m`` (RANSAC over 3-point Kabsch fits, refit on its
+    inliers); points farther from it are invisible there. The rigid-grasp model (paper Sec. III-C) moves
+    the grasped part rigidly: a track that slid onto the hand or the background is not of the part."""
+    T, n = visible.shape
+    out = visible.copy()
+    rng = np.random.default_rng(seed)
+    for t in range(1, T):
+        m = np.nonzero(visible[0] & visible[t])[0]
+        if len(m) < 4:
+            continue
+        a, b = points[0, m], points[t, m]
+        best = None
+        for _ in range(hypotheses):
+            s = rng.choice(len(m), 3, replace=False)
+            if np.linalg.matrix_rank(a[s] - a[s].mean(axis=0), tol=1e-4) < 2:
+                continue
+            R, c = _kabsch(a[s], b[s])
+            inl = np.linalg.norm(a @ R.T + c - b, axis=1) <= tol_m
+            if best is None or inl.sum() > best.sum():
+                best = inl
+        if best is None or best.sum() < 3:
+            continue
+        R, c = _kabsch(a[best], b[best])
+        inl = np.linalg.norm(a @ R.T + c - b, axis=1) <= tol_m
+        out[t, m[~inl]] = False
+    return out

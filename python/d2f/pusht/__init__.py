@@ -17,8 +17,10 @@ its command, seed and the data's command) and the ablation (`python/d2f/pusht/RE
 
 The evaluation's flow is extracted from the Push-T dream (`d2f.pusht.dream`) and its observation is
 rendered (the T's pose registered to the four cameras' points) or tracked (the flow's points tracked
-through every push, `d2f.pusht.track`) unless a privileged mode is asked for, which its table then
-names (see `d2f.pusht.eval`).
+through every push, `d2f.pusht.track`). The pipeline reads only the cameras' RGB-D and calibration:
+the T is segmented from RGB-D (`d2f.pusht.segment`) and the replanning stops on the planner's own
+estimate; the simulator is the dreamer's, the judge's and data collection's only (`d2f.sim.oracle`).
+``--oracle`` keeps the simulator's shortcuts as a named upper bound (see `d2f.pusht.eval`).
 """
 
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d

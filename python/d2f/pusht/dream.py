@@ -110,7 +110,10 @@ def _contact(shape: TShape, start, goal) -> np.ndarray:
 
 class PushTDreamer:
     """``VideoGenerator`` "sim" for Push-T (see the module doc). ``seed`` is the scene seed whose T
-    pose starts the dream."""
+    pose starts the dream. ``depth``: the depth video it hands over — ``"relative"`` (default: what a
+    video-depth model gives, `relative_depth`), ``"metric"`` (the simulator's, oracle only) or
+    ``"none"``; ``masks``: also hand over the T's per-frame masks (oracle only). ``oracle``: the
+    episode's `d2f.sim.oracle.SimOracle`, whose ``"dreamer"`` role it reads the simulator in."""
 
     name = "sim"
 

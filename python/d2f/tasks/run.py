@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_flow
+from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_flow, plan_longest, rigid_inliers
 from d2f.tasks.specs import TaskSpec, handle_position, task_spec
 
 __all__ = ["RunOptions", "grasp_window", "hand_contact_frame", "plan_flow", "run_task"]
@@ -184,12 +184,15 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         artefact("grasps.json", grasps.save)
 
         # the part of the flow while the hand holds the object: from its grasp frame to its release
+        # (without --oracle the thumb is mediapipe's guess: it may start the window, only rigidity ends it)
         t_hand = grasps.info.get("timestep")
         if t_hand is None:
             t_hand = hand_contact_frame(flow.points, flow.visible, flow.thumb)
-        t0, t1 = grasp_window(flow.points, flow.visible, flow.thumb, t_hand)
+        t0, t1 = grasp_window(flow.points, flow.visible, flow.thumb if opts.oracle else None, t_hand)
         keep = np.r_[0, np.arange(max(t0, 1), t1)]
         points, visible = flow.points[keep], flow.visible[keep]  # robot base frame (the camera's calibration)
+        if not opts.oracle:  # the held part moves rigidly: tracks that slid off it are not followed
+            visible = rigid_inliers(points, visible)
         S.flow_window = {"frames": [int(t0), int(t1)], "of": int(flow.num_frames)}
         kw = {} if opts.max_evaluations is None else {"max_evaluations": opts.max_evaluations}
         jp = {"velocity_scale": opts.speed, "acceleration_scale": opts.speed}
@@ -213,7 +216,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         with stage("plan"):
             q0 = np.asarray(world.robot_q)
             try:
-                p = plan_flow(robot, q0, points, visible, opts.steps, jp, **kw)
+                p, _ = plan_longest(robot, q0, points, visible, opts.steps, jp, **kw)
                 if not p.success and trial_plan is not None and np.abs(q0 - q_g_planned).max() < 0.05:
                     # the plan from the commanded grasp configuration (the measured one differs by the
                     # tracking error only)
@@ -224,7 +227,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             S.plan = {"status": p.status, "message": p.message, "waypoints": int(len(p.times)),
                       "duration_s": round(p.duration, 3),
                       "optimisation": {k: p.optimisation[k] for k in ("status", "iterations", "solve_time", "cost")},
-                      "mean_point_error_m": float(np.nanmean(p.optimisation["mean_point_error"]))}
+                      "mean_point_error_m": float(np.nanmean(p.optimisation["mean_point_error"])),
+                      "flow_frames_followed": p.metadata.get("flow_frames"), "of": int(len(points))}
         artefact("plan.npz", p.save)
         if not p.success:
             raise _Failure("plan", f"planning failed ({p.status}): {p.message}")
@@ -357,7 +361,7 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
                 except IkFailure:
                     continue
                 try:
-                    trial = plan_flow(robot, q_g, points, visible, opts.steps, jp, **kw)
+                    trial, _ = plan_longest(robot, q_g, points, visible, opts.steps, jp, **kw)
                     plan_ok, err = trial.success, float(np.nanmean(trial.optimisation["mean_point_error"]))
                 except ValueError:
                     trial, plan_ok, err = None, False, np.inf
