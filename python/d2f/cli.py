@@ -16,6 +16,7 @@ _COMMANDS: list[str] = [
     "d2f.flow_cli",
     "d2f.sim_cli",
     "d2f.tasks_cli",
+    "d2f.pipeline_cli",
     "d2f.pusht_cli",
 ]
 

@@ -170,14 +170,14 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
 
 def _perception(oracle: bool, observation: str, flow: str) -> dict:
     """The run's perception record (issue 12), before any episode has run."""
+    from d2f.pusht.dream import _depth_name
     from d2f.pusht.perception import segmentation_name
 
     seg = segmentation_name(oracle)
     return {"oracle": bool(oracle), "observation": observation, "segmentation": seg,
             "localizer": ("simulator segmentation of I0 (oracle)" if oracle else "pusht-rgbd-segment (the T from D0)")
             if flow == "dreamed" else "none (scripted flow)",
-            "depth": ("dream metric depth (oracle)" if oracle else "rigid-pnp (PnP of the tracks against D0)")
-            if flow == "dreamed" else "none (scripted flow)",
+            "depth": _depth_name(None, oracle, "planar") if flow == "dreamed" else "none (scripted flow)",
             "stop": "the simulator's success test (oracle)" if oracle else
                     "the planner's own estimate of the T within the task tolerance"}
 

@@ -4,18 +4,40 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     from d2f.pusht_cli import add_ablation_arguments
     from d2f.tasks.specs import TASKS
 
-    p = sub.add_parser("run", help="one task end to end: dreamed video → flow → grasp → plan → Bullet → success",
-                       description="Dream the task (sim dreamer) or read a video, extract the 3D object flow, choose a grasp, "
-                                   "plan the rigid-grasp motion and execute it in Bullet; writes video.mp4, flow.npz, plan.npz, "
-                                   "rollout.mp4 and summary.json into --out and prints a one-line verdict.")
-    p.add_argument("--task", required=True, choices=sorted([*TASKS, "push_t"]))
+    p = sub.add_parser("run", help="one task end to end: dreamed video → flow → grasp → plan → Bullet → success; "
+                                   "or a real robot's files → flow, grasps and a plan",
+                       description="With --task: dream the task (sim dreamer) or read a video, extract the 3D object flow, "
+                                   "choose a grasp, plan the rigid-grasp motion and execute it in Bullet; writes video.mp4, "
+                                   "flow.npz, grasps.json, plan.npz, rollout.mp4 and summary.json into --out and prints a "
+                                   "one-line verdict. Without --task (a real robot's files): --rgb, --depth, --camera, --video "
+                                   "and one of --point/--box/--mask give flow.npz, grasps.json, plan.npz, plan.d2ftraj and "
+                                   "summary.json (\"executed\": false); no simulator is involved.")
+    p.add_argument("--task", choices=sorted([*TASKS, "push_t"]))
     _common(p)
+    t = p.add_argument_group("perception (--task; see RESULTS in the README)")
+    t.add_argument("--oracle", action="store_true",
+                   help="simulator truth stands in for perception (segmentation, exact depth, the dreamer's pinch point): "
+                        "an upper bound for ablations, named in the summary")
+    t.add_argument("--dream-depth", choices=["auto", "rigid", "video"], default="auto",
+                   help="the dream's depth: its relative depth video aligned to D0 (auto, video) or rigid PnP against D0")
+    t.add_argument("--scene", help="a scene file instead of the task's (e.g. scenes/frames/*.yaml)")
+    f = p.add_argument_group("a real robot's files (no --task)")
+    f.add_argument("--rgb", help="I0: the robot camera's RGB image (PNG/JPEG)")
+    f.add_argument("--depth", dest="depth_image", help="D0: depth registered to I0 (.npy [m] or 16-bit PNG [mm])")
+    f.add_argument("--camera", help="camera JSON: width, height, K, T_robot_cam (camera to the robot base)")
+    f.add_argument("--instruction", default="", help="the language instruction")
+    add_object_arguments(f)
+    f.add_argument("--depth-video", help="a relative depth video of --video (T×H×W .npy), aligned to D0")
+    f.add_argument("--robot", default="franka_panda")
+    f.add_argument("--q0", type=float, nargs="+", help="the robot's joint positions at the start [rad] (default: ready)")
+    f.add_argument("--no-hand", action="store_true", help="do not look for the hand (mediapipe) in the video")
     p.add_argument("--video-generator", choices=["sim", "file"], default="sim")
     p.add_argument("--video", help="the video for --video-generator file (mp4, folder of frames, .npy)")
     p.add_argument("--out", required=True, help="output folder")
@@ -38,6 +60,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.set_defaults(func=evaluate)
 
 
+def add_object_arguments(g) -> None:
+    """How the user shows the robot the object: one click, a box, a mask, or a detector."""
+    g.add_argument("--point", type=float, nargs=2, metavar=("U", "V"), help="one pixel on the object (grown over D0)")
+    g.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="a box around the object [px]")
+    g.add_argument("--mask", help="the object's mask on I0 (PNG or .npy, nonzero = object)")
+    g.add_argument("--localizer", choices=["grounded-sam"], help="Grounding DINO → SAM 2 from --models-dir instead")
+    g.add_argument("--models-dir", help="local model weights (see d2f.flow.models)")
+
+
 def _common(p) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--frames", type=int, default=40, help="dreamed video length")
@@ -52,7 +83,8 @@ def _options(args):
     if args.seed < 0:
         raise ValueError(f"expected --seed >= 0, got {args.seed}")
     return RunOptions(generator=getattr(args, "video_generator", "sim"), video=getattr(args, "video", None),
-                      frames=args.frames, num_points=args.num_points, steps=args.steps)
+                      frames=args.frames, num_points=args.num_points, steps=args.steps, oracle=bool(getattr(args, "oracle", False)),
+                      depth=getattr(args, "dream_depth", "auto"), scene=getattr(args, "scene", None))
 
 
 def verdict(s: dict) -> str:
@@ -63,6 +95,11 @@ def verdict(s: dict) -> str:
 
 
 def run(args) -> int:
+    if args.task is None:
+        return run_files_cli(args)
+    given = [n for n in ("rgb", "depth_image", "camera", "point", "box", "mask", "localizer") if getattr(args, n, None) is not None]
+    if given:
+        raise ValueError(f"--{given[0].replace('_image', '').replace('_', '-')} is for a run from files; it does not combine with --task")
     from d2f.tasks.run import run_task
 
     if args.task == "push_t":
@@ -104,3 +141,24 @@ def evaluate(args) -> int:
     table = evaluate_tasks(args.task, args.trials, args.seed, args.out, opts, progress=not args.quiet)
     print(table)
     return 0
+
+
+def run_files_cli(args) -> int:
+    from d2f.pipeline.run import run_files
+
+    missing = [f"--{n}" for n, v in (("rgb", args.rgb), ("depth", args.depth_image), ("camera", args.camera),
+                                     ("video", args.video)) if v is None]
+    if missing:
+        raise ValueError(f"a run from files needs {', '.join(missing)} (or --task for a simulated task)")
+    log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    s = run_files(rgb=args.rgb, depth=args.depth_image, camera=args.camera, video=args.video, instruction=args.instruction,
+                  point=args.point, box=args.box, mask=args.mask, localizer=args.localizer, models_dir=args.models_dir,
+                  depth_video=args.depth_video, robot=args.robot, q0=args.q0, out=args.out, num_points=args.num_points,
+                  steps=args.steps, hand=not args.no_hand, log=log)
+    if s["stage"] is None:
+        print(f"PLANNED: {s['plan']['waypoints']} waypoints, {s['plan']['duration_s']:.2f} s, mean point error "
+              f"{1000 * s['plan']['mean_point_error_m']:.1f} mm (not executed); {s['timings_s']['total']:.1f} s")
+    else:
+        print(f"NOT PLANNED — {s['stage']}: {s['reason']}")
+    print(f"artefacts in {args.out}: " + ", ".join(sorted(Path(p).name for p in s["artifacts"].values())) + ", summary.json")
+    return 0 if s["stage"] is None else 1

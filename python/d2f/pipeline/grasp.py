@@ -133,7 +133,7 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
                                   seeds=seeds, seed=seed)
 
 
-def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, radius: float = 0.02, tie_m: float = 0.005,
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None, radius: float = 0.02, tie_m: float = 0.005,
                 limit: int = 8) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
@@ -143,8 +143,8 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
     ``tie_m`` of that distance tie, and among them an articulated part's grasp where the flow moves the
     most comes first (farthest from its hinge or rail: the handle); for a rigid object, grasps whose
-    approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then the
-    best antipodal ``scores`` (to 0.01), then nearest its centre.
+    approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then the TCP
+    nearest the object's mid-height (to 5 mm), the best antipodal ``scores`` (to 0.01), nearest its centre.
     Raises ValueError without candidates or movable points.
     """
     from d2f.tasks.grasp_selection import select_grasp
@@ -152,9 +152,13 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     g = np.asarray(centers, dtype=np.float64)
     if g.ndim != 2 or g.shape[1] != 3 or len(g) == 0:
         raise ValueError(f"expected grasp positions of shape (G, 3) with G >= 1, got {g.shape}")
-    vis0 = flow.visible[0] & flow.movable
-    movable = flow.points[0, vis0]
-    thumb = None if flow.thumb is None else np.asarray(flow.thumb, dtype=np.float64)
+    if flow is None:  # no flow yet (``d2f grasp`` alone): the object's points are the movable ones
+        movable = np.asarray(movable_points, dtype=np.float64)
+        thumb, articulated = None, False
+    else:
+        vis0 = flow.visible[0] & flow.movable
+        movable = flow.points[0, vis0]
+        thumb = None if flow.thumb is None else np.asarray(flow.thumb, dtype=np.float64)
     choice = select_grasp(g, thumb=thumb, movable_points=movable if len(movable) else None, radius=radius)
     if choice.reason == "thumb":
         d = np.linalg.norm(g - thumb[choice.timestep], axis=1)
@@ -177,15 +181,17 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
             key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
         tied = tied[np.argsort(key, kind="stable")]
     else:
-        # a rigid object: "typically fine to grasp at any stable position" — vertical grasps first (the
-        # paper adds its top-down virtual camera for them: on a table they reach below the object's
-        # centre and hold against gravity), then the best antipodal score (AnyGrasp's own order), then
-        # nearest the object's centre
+        # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the
+        # paper adds its top-down virtual camera for them: on a table they hold against gravity), then
+        # those whose TCP is nearest the object's mid-height (fingers around its middle, not pinching a
+        # rounded top), then the best antipodal score (AnyGrasp's own order), then nearest its centre.
         c = movable.mean(axis=0)
+        lo, hi = np.percentile(movable[:, 2], [2, 98])
         sc = np.zeros(len(g)) if scores is None else np.asarray(scores, dtype=np.float64)
         up = np.zeros(len(g)) if approaches is None else -np.asarray(approaches, dtype=np.float64)[:, 2]
         vertical = (up > np.cos(np.radians(30.0))).astype(float)
-        tied = tied[np.lexsort((np.linalg.norm(g[tied] - c, axis=1), -np.round(sc[tied], 2), -vertical[tied]))]
+        mid = np.round(np.abs(g[:, 2] - 0.5 * (lo + hi)) / 0.005)
+        tied = tied[np.lexsort((np.linalg.norm(g[tied] - c, axis=1), -np.round(sc[tied], 2), mid[tied], -vertical[tied]))]
     order = [int(i) for i in tied[:limit]]
     rest = [int(i) for i in np.argsort(d) if int(i) not in order][: max(0, limit - len(order))]
     order += rest
@@ -216,7 +222,7 @@ def static_share(flow, moved_px: float = 5.0) -> float:
 def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, grasp_mask: np.ndarray | None = None,
               obstacle_mask: np.ndarray | None = None, solid_below_surface: bool | None = None, seed: int = 0) -> GraspSet:
     """Candidates on the object and their order (paper appendix "Grasp Selection"), from ``obs``, the
-    object's ``mask`` on I0 and its ``flow``.
+    object's ``mask`` on I0 and its ``flow`` (None: no flow yet — a rigid object, ordered as one).
 
     ``articulated`` (default: from the flow — at least `ARTICULATED_STATIC_SHARE` of its tracked
     points static): the grasp cloud is then the moving part's pixels (`movable_part_mask`) and the
@@ -226,9 +232,9 @@ def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, g
     """
     from d2f.pipeline.scene import perceive_scene
 
-    share = static_share(flow)
+    share = static_share(flow) if flow is not None else 0.0
     if articulated is None:
-        articulated = share >= ARTICULATED_STATIC_SHARE
+        articulated = flow is not None and share >= ARTICULATED_STATIC_SHARE
     if grasp_mask is None:
         grasp_mask = movable_part_mask(flow, mask) if articulated else np.asarray(mask, bool)
         if articulated and grasp_mask.sum() < 20:
@@ -245,11 +251,11 @@ def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, g
         raise ValueError("no collision-free grasp candidate on the object")
     centers = np.array([np.asarray(g.pose)[:3, 3] for g in cands])
     order, reasons, t = rank_grasps(centers, flow, articulated=articulated, scores=[float(g.score) for g in cands],
-                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands])
+                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands], movable_points=scene.object_points)
     return GraspSet(poses=np.array([np.asarray(g.pose) for g in cands]), widths=np.array([float(g.width) for g in cands]),
                     scores=np.array([float(g.score) for g in cands]), views=[str(g.view.name) for g in cands],
                     order=order, reasons=reasons,
                     info={"articulated": bool(articulated), "static_share": round(share, 3), "timestep": t,
                           "solid_below_surface": solid, "grasp_pixels": int(np.asarray(grasp_mask).sum()),
                           "scene": scene.to_dict(),
-                          "thumb_frames": 0 if flow.thumb is None else int(np.isfinite(flow.thumb[:, 0]).sum())})
+                          "thumb_frames": 0 if flow is None or flow.thumb is None else int(np.isfinite(flow.thumb[:, 0]).sum())})

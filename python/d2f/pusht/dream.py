@@ -312,6 +312,9 @@ def _board_points(view, camera) -> np.ndarray:
 
 
 def _depth_name(source, oracle: bool, depth: str = "rigid") -> str:
+    """How the flow was lifted, in words (``source`` None: as the default dream would be)."""
+    if source is None:
+        source = object() if oracle else "rigid"
     if isinstance(source, str):
         return ("planar-pnp (the tracks against D0, planar motion on the board's plane)" if depth == "planar" and not oracle
                 else "rigid-pnp (PnP of the tracks against D0)")

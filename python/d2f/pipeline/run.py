@@ -1,0 +1,209 @@
+"""The real robot's face (issue 12): a calibrated RGB-D view, a video of the task and the user's click,
+box or mask → ``flow.npz``, ``grasps.json``, ``plan.npz``, ``plan.d2ftraj`` (for ``<d2f/control.h>``) and
+``summary.json`` with ``"executed": false``. No simulator is created or imported on this path.
+
+Stages, each a saved value: `d2f.observation.Observation.from_files` → `d2f.pipeline.flow.perceive_flow`
+→ `d2f.pipeline.grasp.grasp_set` → :func:`plan_from_grasps` (IK of the grasp and its pre-grasp from
+``q0``, the rigid-grasp plan from the grasp configuration over the longest prefix of the flow the arm
+can follow). Bad input raises ValueError / FileNotFoundError before anything is written; a run that
+ends short (no grasp, no plan) writes what it has and a summary that says why.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["READY_Q", "load_robot", "plan_from_grasps", "run_files"]
+
+# the Franka's "ready" posture (franka_ros), the default start of a plan
+READY_Q = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+
+
+def load_robot(name: str = "franka_panda"):
+    import d2f
+
+    return d2f.RobotModel.from_urdf(d2f.robots.path(name), "panda_link0", "panda_grasptarget")
+
+
+def _q0(robot, q0) -> np.ndarray:
+    q = READY_Q.copy() if q0 is None else np.asarray(q0, dtype=np.float64).ravel()
+    if q.shape != (robot.dof,) or not np.isfinite(q).all():
+        raise ValueError(f"expected --q0 with {robot.dof} finite joint positions [rad], got {np.ravel(q0).tolist()}")
+    if not robot.within_limits(q):
+        raise ValueError(f"--q0 {np.round(q, 4).tolist()} lies outside the robot's joint limits")
+    return q
+
+
+@dataclass
+class GraspPlan:
+    """A plan (`d2f.plan.Plan`, from ``q_grasp``) and how to get there: the grasp tried (index into the
+    grasp set), its pre-grasp configuration ``q_pre`` (10 cm back along the approach) and ``q_grasp``."""
+
+    plan: object
+    index: int
+    q_pre: np.ndarray
+    q_grasp: np.ndarray
+    window: tuple[int, int]
+
+    def info(self) -> dict:
+        return {"grasp_index": int(self.index), "q_pregrasp": np.round(self.q_pre, 6).tolist(),
+                "q_grasp": np.round(self.q_grasp, 6).tolist(), "flow_window": [int(self.window[0]), int(self.window[1])]}
+
+
+def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float = 0.3, max_evaluations: int | None = None):
+    """The first grasp in ``grasps.order`` (either finger order) whose pre-grasp and grasp have IK
+    solutions from ``q0`` and whose flow-following plan is ``ok``; else the best failed attempt.
+    Returns a `GraspPlan`, or None when no grasp in the order is reachable."""
+    from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_longest, rigid_inliers
+
+    t_hand = grasps.info.get("timestep")
+    if t_hand is None:
+        t_hand = hand_contact_frame(flow.points, flow.visible, flow.thumb)
+    t0, t1 = grasp_window(flow.points, flow.visible, None, t_hand)
+    keep = np.r_[0, np.arange(max(t0, 1), t1)]
+    points, visible = flow.points[keep], rigid_inliers(flow.points[keep], flow.visible[keep])
+    jp = {"velocity_scale": speed, "acceleration_scale": speed}
+    kw = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
+    best = None
+    for gi in grasps.order:
+        for G in (np.asarray(grasps.poses[gi]), np.asarray(grasps.poses[gi]) @ np.diag([-1.0, -1.0, 1.0, 1.0])):
+            pre = G.copy()
+            pre[:3, 3] -= 0.10 * G[:3, 2]
+            r_pre = robot.ik(pre, q0)
+            if not r_pre.success:
+                continue
+            r_g = robot.ik(G, np.asarray(r_pre.q))
+            if not r_g.success:
+                continue
+            try:
+                p, _ = plan_longest(robot, np.asarray(r_g.q), points, visible, steps, jp, **kw)
+            except ValueError:
+                continue
+            err = float(np.nanmean(p.optimisation["mean_point_error"]))
+            cost = (0.0 if p.success else 100.0) + err
+            if best is None or cost < best[0]:
+                best = (cost, GraspPlan(p, int(gi), np.asarray(r_pre.q), np.asarray(r_g.q), (int(t0), int(t1))))
+            if p.success and err < 0.01:
+                return best[1]
+    return None if best is None else best[1]
+
+
+def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, box=None, mask=None,
+              localizer: str | None = None, models_dir=None, depth_video=None, robot: str = "franka_panda", q0=None,
+              out, num_points: int = 600, steps: int = 48, speed: float = 0.3, hand: bool = True, log=None) -> dict:
+    """``d2f run --rgb … --depth … --camera … --video … (--point|--box|--mask) --out DIR`` (module doc).
+    Returns the summary (a `RunSummary` as a dict)."""
+    from d2f.flow import read_video
+    from d2f.pipeline.flow import LocalizerSpec, make_localizer, perceive_flow
+    from d2f.pipeline.grasp import grasp_set
+    from d2f.pipeline.summary import Perception, RunSummary
+    from d2f.observation import Observation
+    from d2f.video import Video
+
+    say = log or (lambda m: None)
+    t_start = time.perf_counter()
+    # --- every input checked before anything is written
+    obs = Observation.from_files(rgb, depth, camera, instruction=instruction)
+    rm = load_robot(robot)
+    q_start = _q0(rm, q0)
+    spec = LocalizerSpec(point=point, box=box, mask=mask, grounded_sam=localizer == "grounded-sam", models_dir=models_dir)
+    loc = make_localizer(spec, obs)
+    if not Path(video).exists():
+        raise FileNotFoundError(f"video not found: {video}")
+    try:
+        frames, fps = read_video(video)
+    except ValueError as e:
+        raise ValueError(f"{video}: {e}") from None
+    if len(frames) < 2:
+        raise ValueError(f"{video}: a video needs at least 2 frames to show motion, got {len(frames)}")
+    dv = None
+    if depth_video is not None:
+        if not Path(depth_video).is_file():
+            raise FileNotFoundError(f"depth video not found: {depth_video}")
+        dv = np.load(depth_video, allow_pickle=False)
+        if dv.ndim != 3 or dv.shape[0] != len(frames):
+            raise ValueError(f"{depth_video}: expected a relative depth video of {len(frames)} frames (T×H×W), got shape {dv.shape}")
+    vid = Video(frames=frames, fps=float(fps or 10.0), prompt=instruction, provenance={"generator": "file", "source": str(video)})
+    vid.depth = dv
+
+    S = RunSummary(task=None, title=instruction or "run from files", seed=None,
+                   perception=Perception(oracle=False, localizer=spec.describe(),
+                                         depth="video: the given relative depth video aligned to D0" if dv is not None
+                                         else "rigid: PnP of the 2D tracks against D0, per part (movable-part filter)",
+                                         hand="mediapipe on the video's frames; else the nearest grasp to the movable part"
+                                         if hand else "none: the nearest grasp to the movable part",
+                                         grasp_cloud="D0 inside the localised mask (its moving part's pixels by the movable-part filter)",
+                                         obstacles="D0 minus the object minus the RANSAC table plane (PCL)"),
+                   options={"robot": robot, "q0": q_start.tolist(), "num_points": num_points, "steps": steps, "speed": speed},
+                   success=None, prompt=instruction)
+    S.provenance["inputs"] = {"rgb": str(rgb), "depth": str(depth), "camera": str(camera), "video": str(video),
+                              "depth_video": None if depth_video is None else str(depth_video)}
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage_dir = Path(tempfile.mkdtemp(prefix=".d2f-run-", dir=out.parent))
+    try:
+        def warn(msg):
+            S.warnings.append(msg)
+            print(f"d2f: warning: {msg}", file=sys.stderr)
+
+        try:
+            t = time.perf_counter()
+            say("flow ...")
+            flow = perceive_flow(obs, vid, loc, num_points=num_points, depth="video" if dv is not None else "rigid",
+                                 hand=hand, warn=warn)
+            S.timings_s["flow"] = round(time.perf_counter() - t, 3)
+            flow.save(stage_dir / "flow.npz")
+            S.artifacts["flow"] = str(out / "flow.npz")
+            if not flow.visible[0].any() or flow.visible[1:].sum() == 0:
+                raise _Short("flow", "the flow has no point that moves: nothing to follow")
+            t = time.perf_counter()
+            say("grasp ...")
+            try:
+                grasps = grasp_set(obs, flow, flow.mask)
+            except ValueError as e:
+                raise _Short("grasp", str(e)) from None
+            grasps.robot = robot
+            grasps.save(stage_dir / "grasps.json")
+            S.artifacts["grasps"] = str(out / "grasps.json")
+            S.timings_s["grasp"] = round(time.perf_counter() - t, 3)
+            S.grasp = {"candidates": len(grasps), "index": grasps.chosen, "reason": grasps.reasons[0], **grasps.info}
+            t = time.perf_counter()
+            say("plan ...")
+            gp = plan_from_grasps(rm, flow, grasps, q_start, steps=steps, speed=speed)
+            S.timings_s["plan"] = round(time.perf_counter() - t, 3)
+            if gp is None:
+                raise _Short("plan", "no grasp in the order is reachable from q0 (no IK solution for it or its pre-grasp)")
+            p = gp.plan
+            p.metadata.update(gp.info())
+            S.plan = {"status": p.status, "message": p.message, "waypoints": int(len(p.times)), "duration_s": round(p.duration, 3),
+                      "mean_point_error_m": float(np.nanmean(p.optimisation["mean_point_error"])), **gp.info()}
+            S.flow_window = {"frames": list(gp.window), "of": int(flow.num_frames)}
+            p.save(stage_dir / "plan.npz")
+            S.artifacts["plan"] = str(out / "plan.npz")
+            if not p.success:
+                raise _Short("plan", f"planning failed ({p.status}): {p.message}")
+            p.save_controller(stage_dir / "plan.d2ftraj", lower=rm.lower, upper=rm.upper)
+            S.artifacts["controller"] = str(out / "plan.d2ftraj")
+        except _Short as e:
+            S.fail(e.stage, e.reason)
+        S.timings_s["total"] = round(time.perf_counter() - t_start, 3)
+        S.save(stage_dir / "summary.json")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in stage_dir.iterdir():
+            f.replace(out / f.name)
+    finally:
+        shutil.rmtree(stage_dir, ignore_errors=True)
+    return S.to_dict()
+
+
+class _Short(Exception):
+    def __init__(self, stage: str, reason: str):
+        super().__init__(reason)
+        self.stage, self.reason = stage, reason

@@ -1,0 +1,99 @@
+"""``d2f grasp`` and ``d2f plan``: the real robot's stages on their own (issue 12), each reading and
+writing saved values (grasps.json, flow.npz, plan.npz, plan.d2ftraj)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from d2f.tasks_cli import add_object_arguments
+
+    g = sub.add_parser("grasp", help="grasp candidates on the object in a calibrated RGB-D view, in the order to try them",
+                       description="D0 back-projected inside the object's mask (from --point/--box/--mask), obstacles D0 minus "
+                                   "the object minus the RANSAC table plane; up to 20 + 20 parallel-jaw candidates, ordered by "
+                                   "the paper's rule (with --flow: its thumb, else its movable part). Writes grasps.json.")
+    g.add_argument("--rgb", required=True)
+    g.add_argument("--depth", required=True, help="D0 (.npy [m] or 16-bit PNG [mm])")
+    g.add_argument("--camera", required=True, help="camera JSON: width, height, K, T_robot_cam")
+    add_object_arguments(g)
+    g.add_argument("--flow", help="the object's flow (flow.npz): the moving part and the thumb decide")
+    g.add_argument("--robot", default="franka_panda")
+    g.add_argument("--out", required=True, help="grasps.json to write")
+    g.set_defaults(func=grasp)
+
+    p = sub.add_parser("plan", help="the rigid-grasp plan that makes the grasped part follow a flow",
+                       description="IK of the grasp (and its pre-grasp, 10 cm back) from --q0, then the paper's rigid-grasp "
+                                   "trajectory optimisation from the grasp configuration; writes plan.npz (and --controller "
+                                   "plan.d2ftraj for <d2f/control.h>). Exit 1 when no plan is ok.")
+    p.add_argument("--flow", required=True, help="flow.npz (robot base frame)")
+    p.add_argument("--grasps", required=True, help="grasps.json (d2f grasp)")
+    p.add_argument("--robot", default="franka_panda")
+    p.add_argument("--q0", type=float, nargs="+", help="joint positions at the start [rad] (default: ready)")
+    p.add_argument("--steps", type=int, default=48)
+    p.add_argument("--out", required=True, help="plan.npz to write")
+    p.add_argument("--controller", help="also write the controller's trajectory file (plan.d2ftraj)")
+    p.set_defaults(func=plan)
+
+
+def grasp(args) -> int:
+    from d2f.observation import Observation
+    from d2f.pipeline.flow import LocalizerSpec, make_localizer
+    from d2f.pipeline.grasp import grasp_set
+    from d2f.pipeline.run import load_robot
+
+    obs = Observation.from_files(args.rgb, args.depth, args.camera)
+    load_robot(args.robot)
+    flow = _load_flow(args.flow) if args.flow else None
+    if flow is not None and flow.mask.shape != obs.size:
+        raise ValueError(f"{args.flow}: the flow is for {flow.mask.shape[1]}x{flow.mask.shape[0]} images, I0 is {obs.size[1]}x{obs.size[0]}")
+    given = any(v is not None for v in (args.point, args.box, args.mask, args.localizer))
+    if given:
+        mask = make_localizer(LocalizerSpec(point=args.point, box=args.box, mask=args.mask,
+                                            grounded_sam=args.localizer == "grounded-sam", models_dir=args.models_dir), obs).localize(obs.rgb)
+    elif flow is not None:
+        mask = flow.mask
+    else:
+        raise ValueError("give the object: --point U V, --box X0 Y0 X1 Y1, --mask FILE, or --flow (its mask)")
+    gs = grasp_set(obs, flow, mask)
+    gs.robot = args.robot
+    gs.save(args.out)
+    print(f"{len(gs)} grasp candidates, chosen #{gs.chosen} ({gs.reasons[0]}); written to {args.out}")
+    return 0
+
+
+def plan(args) -> int:
+    from d2f.pipeline.grasp import GraspSet
+    from d2f.pipeline.run import _q0, load_robot, plan_from_grasps
+
+    robot = load_robot(args.robot)
+    q0 = _q0(robot, args.q0)
+    flow = _load_flow(args.flow)
+    grasps = GraspSet.load(args.grasps, robot=args.robot)
+    if args.steps < 2:
+        raise ValueError(f"expected --steps >= 2, got {args.steps}")
+    gp = plan_from_grasps(robot, flow, grasps, q0, steps=args.steps)
+    if gp is None:
+        print("NOT PLANNED — no grasp in the order is reachable from q0")
+        return 1
+    p = gp.plan
+    p.metadata.update(gp.info())
+    p.save(args.out)
+    if p.success and args.controller:
+        p.save_controller(args.controller, lower=robot.lower, upper=robot.upper)
+    print(("PLANNED" if p.success else f"NOT PLANNED ({p.status}: {p.message})") + f": grasp #{gp.index}, {len(p.times)} waypoints, "
+          f"{p.duration:.2f} s; written to {args.out}" + (f" and {args.controller}" if p.success and args.controller else ""))
+    return 0 if p.success else 1
+
+
+def _load_flow(path):
+    from pathlib import Path
+
+    from d2f.flow import ObjectFlow
+
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"flow file not found: {path}")
+    try:
+        return ObjectFlow.load(path)
+    except (KeyError, OSError) as e:
+        raise ValueError(f"{path}: not a d2f flow file ({e})") from None
