@@ -21,6 +21,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--camera", help="camera name; default: the scene's first camera")
     r.add_argument("--out", required=True, type=Path, help="output folder (created)")
     r.set_defaults(func=run_render)
+    d = ssub.add_parser("displace", help="the scene with everything (the robot's base too) moved by a translation and a yaw",
+                        description="Writes a scene whose world frame differs from the robot's base frame while the task stays "
+                                    "the same relative to the robot (the shipped scenes/frames/*_displaced.yaml are made so).")
+    d.add_argument("scene", help="a shipped scene's name or a YAML file (not Push-T)")
+    d.add_argument("--xyz", type=float, nargs=3, default=None, help="translation [m] (default: the shipped 0.3 -0.2 0.1)")
+    d.add_argument("--yaw-deg", type=float, default=None, help="rotation about z [deg] (default: the shipped 30)")
+    d.add_argument("--out", required=True, type=Path, help="the YAML file to write")
+    d.set_defaults(func=run_displace)
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -67,4 +75,15 @@ def run_render(args: argparse.Namespace) -> int:
     tmp.write_text(json.dumps(meta, indent=2))
     tmp.replace(out / "camera.json")
     print(f"wrote {out}/rgb.png, depth.npy, depth_mm.png, seg.png, camera.json ({cam.name}, {cam.width}x{cam.height})")
+    return 0
+
+
+def run_displace(args: argparse.Namespace) -> int:
+    from d2f._atomic import write_text_atomic
+    from d2f.sim.displace import DISPLACEMENT, displaced_scene, dump
+
+    xyz = DISPLACEMENT["xyz"] if args.xyz is None else args.xyz
+    yaw = DISPLACEMENT["yaw"] if args.yaw_deg is None else float(np.radians(args.yaw_deg))
+    write_text_atomic(args.out, dump(displaced_scene(args.scene, xyz, yaw), args.scene))
+    print(f"wrote {args.out}")
     return 0

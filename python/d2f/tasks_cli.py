@@ -21,10 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "summary.json (\"executed\": false); no simulator is involved.")
     p.add_argument("--task", choices=sorted([*TASKS, "push_t"]))
     _common(p)
-    t = p.add_argument_group("perception (--task; see RESULTS in the README)")
-    t.add_argument("--oracle", action="store_true",
-                   help="simulator truth stands in for perception (segmentation, exact depth, the dreamer's pinch point): "
-                        "an upper bound for ablations, named in the summary")
+    t = p.add_argument_group("perception (--task; --oracle, with the Push-T options below, for every task)")
     t.add_argument("--dream-depth", choices=["auto", "rigid", "video"], default="auto",
                    help="the dream's depth: its relative depth video aligned to D0 (auto, video) or rigid PnP against D0")
     t.add_argument("--scene", help="a scene file instead of the task's (e.g. scenes/frames/*.yaml)")

@@ -121,6 +121,21 @@ def movable_part_mask(flow, mask: np.ndarray, radius_px: float = 12.0) -> np.nda
     return out
 
 
+def _extent_centre(points: np.ndarray) -> np.ndarray:
+    """The middle of the points' extent across (along their horizontal principal axes, 2–98 %
+    percentiles) at their mean height: unlike the mean, not drawn towards the side the camera sees
+    most densely."""
+    p = np.asarray(points, dtype=np.float64)
+    xy = p[:, :2] - p[:, :2].mean(axis=0)
+    if len(p) < 3:
+        return p.mean(axis=0)
+    _, V = np.linalg.eigh(np.cov(xy.T))
+    proj = xy @ V
+    lo, hi = np.percentile(proj, [2, 98], axis=0)
+    mid = V @ (0.5 * (lo + hi)) + p[:, :2].mean(axis=0)
+    return np.r_[mid, p[:, 2].mean()]
+
+
 def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int = 600, seed: int = 0) -> list:
     """`d2f.cloud.grasp_candidates` on ``scene.object_points`` seen from ``obs``'s camera, against
     ``scene.obstacles`` and the supporting plane's height (list of `GraspCandidate`, robot base frame)."""
@@ -133,7 +148,7 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
                                   seeds=seeds, seed=seed)
 
 
-def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None, radius: float = 0.02, tie_m: float = 0.005,
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None, object_points=None, radius: float = 0.02, tie_m: float = 0.005,
                 limit: int = 8) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
@@ -143,8 +158,9 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
     ``tie_m`` of that distance tie, and among them an articulated part's grasp where the flow moves the
     most comes first (farthest from its hinge or rail: the handle); for a rigid object, grasps whose
-    approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then the TCP
-    nearest the object's mid-height (to 5 mm), the best antipodal ``scores`` (to 0.01), nearest its centre.
+    approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then those
+    nearest the object's centre across (to 1 cm), nearest its mid-height (to 5 mm), best antipodal ``scores``
+    (centre and height from ``object_points``, the observed object, when given).
     Raises ValueError without candidates or movable points.
     """
     from d2f.tasks.grasp_selection import select_grasp
@@ -183,15 +199,18 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     else:
         # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the
         # paper adds its top-down virtual camera for them: on a table they hold against gravity), then
-        # those whose TCP is nearest the object's mid-height (fingers around its middle, not pinching a
-        # rounded top), then the best antipodal score (AnyGrasp's own order), then nearest its centre.
-        c = movable.mean(axis=0)
-        lo, hi = np.percentile(movable[:, 2], [2, 98])
+        # those nearest the object's centre across (to 1 cm: the least torque when it is lifted), then
+        # the TCP nearest its mid-height (to 5 mm: fingers around its middle, not pinching a rounded
+        # top), then the best antipodal score (AnyGrasp's own order).
+        body = movable if object_points is None or len(object_points) < 3 else np.asarray(object_points, dtype=np.float64)
+        c = _extent_centre(body)  # of the whole observed object: the flow keeps the points that moved, often one side
+        lo, hi = np.percentile(body[:, 2], [2, 98])
         sc = np.zeros(len(g)) if scores is None else np.asarray(scores, dtype=np.float64)
         up = np.zeros(len(g)) if approaches is None else -np.asarray(approaches, dtype=np.float64)[:, 2]
         vertical = (up > np.cos(np.radians(30.0))).astype(float)
+        across = np.round(np.linalg.norm(g[:, :2] - c[:2], axis=1) / 0.01)
         mid = np.round(np.abs(g[:, 2] - 0.5 * (lo + hi)) / 0.005)
-        tied = tied[np.lexsort((np.linalg.norm(g[tied] - c, axis=1), -np.round(sc[tied], 2), mid[tied], -vertical[tied]))]
+        tied = tied[np.lexsort((-sc[tied], mid[tied], across[tied], -vertical[tied]))]
     order = [int(i) for i in tied[:limit]]
     rest = [int(i) for i in np.argsort(d) if int(i) not in order][: max(0, limit - len(order))]
     order += rest
@@ -251,7 +270,8 @@ def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, g
         raise ValueError("no collision-free grasp candidate on the object")
     centers = np.array([np.asarray(g.pose)[:3, 3] for g in cands])
     order, reasons, t = rank_grasps(centers, flow, articulated=articulated, scores=[float(g.score) for g in cands],
-                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands], movable_points=scene.object_points)
+                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands], movable_points=scene.object_points,
+                                    object_points=scene.object_points)
     return GraspSet(poses=np.array([np.asarray(g.pose) for g in cands]), widths=np.array([float(g.width) for g in cands]),
                     scores=np.array([float(g.score) for g in cands]), views=[str(g.view.name) for g in cands],
                     order=order, reasons=reasons,
