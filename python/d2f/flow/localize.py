@@ -352,7 +352,8 @@ class DepthRegion:
     mask by depth-aware region growing: D0 is back-projected (``camera``), the supporting plane (the
     table) found by RANSAC and removed (points within ``above_m`` of it), and the region grows from the
     click (from the box's most central object pixel) over 4-connected pixels whose depth steps by less
-    than ``step_m`` (surfaces, not gaps between objects). A box also bounds the region. Pixels without
+    than ``step_m`` (4 cm: a drawer standing out of its cabinet stays one object; objects apart on the
+    table are parted by the plane). A box also bounds the region. Pixels without
     depth inside the grown region's outline are filled (holes), small specks removed. ``info`` says
     what was found (plane, area). ValueError for a click outside the image or without depth, on the
     supporting surface, or a box with no object pixel.
@@ -361,7 +362,7 @@ class DepthRegion:
     name = "depth-region"
 
     def __init__(self, depth: np.ndarray, camera, *, point: Sequence[float] | None = None, box: Sequence[float] | None = None,
-                 above_m: float = 0.005, step_m: float = 0.02, up=(0.0, 0.0, 1.0)):
+                 above_m: float = 0.005, step_m: float = 0.04, up=(0.0, 0.0, 1.0)):
         if (point is None) == (box is None):
             raise ValueError("DepthRegion takes either a point (u, v) or a box (x0, y0, x1, y1)")
         self.depth = np.asarray(depth, dtype=np.float32)

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -148,16 +149,17 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
                                   seeds=seeds, seed=seed)
 
 
-def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None, object_points=None, radius: float = 0.02, tie_m: float = 0.005,
-                limit: int = 8) -> tuple[list[int], list[str], int | None]:
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None,
+                object_points=None, radius: float = 0.02, limit: int = 8) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
 
     With a thumb track (``flow.thumb``) that comes within ``radius`` (2 cm) of a grasp: that grasp at
     the earliest frame, then the others within ``radius`` of the thumb there, nearest first. Otherwise
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
-    ``tie_m`` of that distance tie, and among them an articulated part's grasp where the flow moves the
-    most comes first (farthest from its hinge or rail: the handle); for a rigid object, grasps whose
+    ``radius`` of that distance tie. Among them (ours), for an articulated part the grasps farthest
+    along the direction the part starts to move come first (to 1 cm: its leading side, where handles
+    are), then where the flow moves the most (farthest from its hinge); for a rigid object, grasps whose
     approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then those
     nearest the object's centre across (to 1 cm), nearest its mid-height (to 5 mm), best antipodal ``scores``
     (centre and height from ``object_points``, the observed object, when given).
@@ -182,20 +184,29 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
         order = [choice.index] + rest
         return order, ["thumb"] * len(order), choice.timestep
     d = np.linalg.norm(g[:, None, :] - movable[None, :, :], axis=2).min(axis=1)
-    tied = np.nonzero(d <= d.min() + max(tie_m, radius))[0]
+    tied = np.nonzero(d <= d.min() + radius)[0]
     if articulated:
-        # how far the flow near each grasp moves over the video (the lever arm about the joint)
+        # ours (the paper's rule leaves the choice among the part's grasps open): the part's leading
+        # side first — the grasps farthest along the direction its points start to move (a drawer's
+        # front, a door's handle standing off it: where a hand pulls), to 1 cm; then where the flow
+        # moves the most (farthest from a hinge)
         P, V = flow.points, flow.visible
-        disp = np.where(V & vis0[None, :], np.linalg.norm(P - P[0][None], axis=2), np.nan)
-        with np.errstate(all="ignore"):
-            reach = np.nanmax(np.where(np.isnan(disp), -np.inf, disp), axis=0)  # (n,)
+        disp = np.where((V & vis0[None, :])[..., None], P - P[0][None], np.nan)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean_disp = np.nanmean(disp, axis=1)  # (T, 3): the part's mean displacement per frame
+            size = np.linalg.norm(mean_disp, axis=1)
+            early = np.nonzero(size >= 0.03)[0]
+            direction = mean_disp[early[0]] if len(early) else mean_disp[int(np.nanargmax(np.where(np.isfinite(size), size, -1)))]
+            reach = np.nanmax(np.where(np.isnan(disp[..., 0]), -np.inf, np.linalg.norm(np.nan_to_num(disp), axis=2)), axis=0)
         reach[~np.isfinite(reach)] = np.nan
-        ok = np.isfinite(reach)
+        d_hat = direction / max(float(np.linalg.norm(direction)), 1e-9) if np.all(np.isfinite(direction)) else np.zeros(3)
+        lead = -np.round((g @ d_hat) / 0.01)
         key = []
         for i in tied:
-            near = ok & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
+            near = np.isfinite(reach) & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
             key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
-        tied = tied[np.argsort(key, kind="stable")]
+        tied = tied[np.lexsort((np.asarray(key), lead[tied]))]
     else:
         # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the
         # paper adds its top-down virtual camera for them: on a table they hold against gravity), then

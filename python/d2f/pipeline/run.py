@@ -66,9 +66,10 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     t_hand = grasps.info.get("timestep")
     if t_hand is None:
         t_hand = hand_contact_frame(flow.points, flow.visible, flow.thumb)
-    t0, t1 = grasp_window(flow.points, flow.visible, None, t_hand)
+    fvis = rigid_inliers(flow.points, flow.visible)
+    t0, t1 = grasp_window(flow.points, fvis, None, t_hand)
     keep = np.r_[0, np.arange(max(t0, 1), t1)]
-    points, visible = flow.points[keep], rigid_inliers(flow.points[keep], flow.visible[keep])
+    points, visible = flow.points[keep], fvis[keep]
     jp = {"velocity_scale": speed, "acceleration_scale": speed}
     kw = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
     best = None

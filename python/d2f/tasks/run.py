@@ -188,11 +188,12 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         t_hand = grasps.info.get("timestep")
         if t_hand is None:
             t_hand = hand_contact_frame(flow.points, flow.visible, flow.thumb)
-        t0, t1 = grasp_window(flow.points, flow.visible, flow.thumb if opts.oracle else None, t_hand)
+        # the held part moves rigidly: tracks that slid off it (onto the hand, the background) are not
+        # followed, nor do they end the grasp window (without --oracle)
+        fvis = flow.visible if opts.oracle else rigid_inliers(flow.points, flow.visible)
+        t0, t1 = grasp_window(flow.points, fvis, flow.thumb if opts.oracle else None, t_hand)
         keep = np.r_[0, np.arange(max(t0, 1), t1)]
-        points, visible = flow.points[keep], flow.visible[keep]  # robot base frame (the camera's calibration)
-        if not opts.oracle:  # the held part moves rigidly: tracks that slid off it are not followed
-            visible = rigid_inliers(points, visible)
+        points, visible = flow.points[keep], fvis[keep]  # robot base frame (the camera's calibration)
         S.flow_window = {"frames": [int(t0), int(t1)], "of": int(flow.num_frames)}
         kw = {} if opts.max_evaluations is None else {"max_evaluations": opts.max_evaluations}
         jp = {"velocity_scale": opts.speed, "acceleration_scale": opts.speed}

@@ -44,7 +44,7 @@ TASKS: dict[str, TaskSpec] = {
     # (success: >= 60 deg; a wrist holding the handle much further runs into its joint limits)
     "open_oven": TaskSpec("open_oven", "Open Oven", "open_oven", "oven", "articulated", joint="door",
                           handle_width=0.015, pinch_axis=(0.0, 0.0, 1.0),
-                          approach=(1.0, 0.0, 0.0), target=np.radians(20.0), release=True,
+                          approach=(1.0, 0.0, 0.0), target=np.radians(35.0), release=True,
                           solid_below_surface=False),
     # the drawer's handle bar (2 x 12 x 2 cm, the drawer's outermost shape), pinched across its
     # 2 cm from above; pulled all the way out (0.25 m travel; success: >= 90 %)
