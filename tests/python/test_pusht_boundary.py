@@ -163,17 +163,21 @@ def test_oracle_flag_names_the_upper_bound(tmp_path, capsys):
     assert set(r["perception"]) >= {"oracle", "localizer", "depth", "observation", "segmentation"}
 
 
-def test_oracle_flag_reaches_d2f_eval_and_run(tmp_path, capsys):
-    import inspect
-
-    from d2f import tasks_cli
+def test_oracle_flag_reaches_d2f_eval_and_run(tmp_path, monkeypatch):
+    import d2f.pusht_cli as pc
     from d2f.cli import main
 
-    if "oracle" not in inspect.getsource(tasks_cli.evaluate) or "oracle" not in inspect.getsource(tasks_cli.run):
-        pytest.skip("d2f.tasks_cli does not pass --oracle on to the Push-T ablation yet (outside d2f.pusht)")
-    assert main(["eval", "--task", "push_t", "--dynamics", "heuristic", "--trials", "1", "--r", "8",
-                 "--max-pushes", "1", "--oracle", "--quiet", "--out", str(tmp_path / "e")]) == 0
-    assert json.loads((tmp_path / "e" / "results.json").read_text())["perception"]["oracle"] is True
-    main(["run", "--task", "push_t", "--seed", "4", "--dynamics", "heuristic", "--r", "8", "--max-pushes", "1",
-          "--oracle", "--quiet", "--out", str(tmp_path / "r")])
-    assert json.loads((tmp_path / "r" / "summary.json").read_text())["perception"]["oracle"] is True
+    seen = {}
+    monkeypatch.setattr(pc, "run_ablation", lambda *a, **k: seen.setdefault("eval", k) and 0)
+    monkeypatch.setattr(pc, "run_one", lambda *a, **k: seen.setdefault("run", k) and 0)
+    main(["eval", "--task", "push_t", "--oracle", "--out", str(tmp_path)])
+    main(["run", "--task", "push_t", "--oracle", "--out", str(tmp_path)])
+    assert set(seen) == {"eval", "run"}
+    if "oracle" not in seen["eval"] or "oracle" not in seen["run"]:
+        pytest.skip("d2f.tasks_cli does not pass --oracle on to Push-T yet (outside d2f.pusht): "
+                    f"eval {'oracle' in seen['eval']}, run {'oracle' in seen['run']}")
+    assert seen["eval"]["oracle"] is True and seen["run"]["oracle"] is True
+    seen.clear()
+    main(["eval", "--task", "push_t", "--out", str(tmp_path)])
+    main(["run", "--task", "push_t", "--out", str(tmp_path)])
+    assert seen["eval"]["oracle"] is False and seen["run"]["oracle"] is False
