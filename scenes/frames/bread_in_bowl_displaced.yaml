@@ -75,6 +75,6 @@ cameras:
   height: 480
   fov_y: 0.9
   look_at:
-    eye: [1.425833025, 0.45, 0.8]
-    target: [0.733012702, 0.05, 0.15]
+    eye: [1.3, 0.0, 0.7]
+    target: [0.5, 0, 0.05]
 task: {type: bread_in_bowl, object: bread, container: bowl, container_radius: 0.075, container_height: 0.07}

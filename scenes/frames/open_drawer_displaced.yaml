@@ -122,6 +122,6 @@ cameras:
   height: 480
   fov_y: 0.9
   look_at:
-    eye: [0.123205081, 0.506217783, 0.7]
-    target: [0.862916512, 0.125, 0.2]
+    eye: [0.2, 0.7, 0.6]
+    target: [0.65, 0, 0.1]
 task: {type: open_drawer, object: cabinet, joint: drawer}

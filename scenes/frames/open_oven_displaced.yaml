@@ -125,6 +125,6 @@ cameras:
   height: 480
   fov_y: 0.9
   look_at:
-    eye: [0.59330127, -0.608012702, 0.7]
-    target: [0.819615242, 0.1, 0.22]
+    eye: [0.05, -0.5, 0.6]
+    target: [0.6, 0, 0.12]
 task: {type: open_oven, object: oven, joint: door}

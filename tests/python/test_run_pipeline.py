@@ -18,27 +18,44 @@ from d2f.tasks.run import RunOptions, grasp_window, run_task  # noqa: E402
 SMALL = RunOptions(frames=24, num_points=200, steps=24, rollout_fps=4.0)
 
 
-def test_bread_in_bowl_end_to_end_succeeds(tmp_path):
+def test_bread_in_bowl_end_to_end_succeeds_without_oracle_perception(tmp_path):
     s = run_task("bread_in_bowl", 0, tmp_path, SMALL)
     assert s["success"] is True, s["reason"]
-    assert s["grasp"]["reason"] == "thumb"  # the dreamed hand's pinch point chose the grasp
+    per = s["perception"]
+    assert per["oracle"] is False and "click" in per["click"] and "depth-region" in per["localizer"]
     on_disk = json.loads((tmp_path / "summary.json").read_text())
-    assert on_disk["success"] is True and on_disk["metric"] < 7.5
-    for name in ("video.mp4", "flow.npz", "plan.npz", "rollout.mp4"):
+    assert on_disk["success"] is True and on_disk["metric"] < 7.5 and on_disk["perception"]["oracle"] is False
+    for name in ("video.mp4", "flow.npz", "grasps.json", "plan.npz", "rollout.mp4"):
         assert (tmp_path / name).stat().st_size > 0
-    assert set(s["timings_s"]) >= {"video", "flow", "grasp", "approach", "plan", "execute", "total"}
-    assert "segmentation" in s["provenance"]["flow"]["mask"]
+    assert set(s["timings_s"]) >= {"observe", "video", "flow", "grasp", "approach", "plan", "execute", "total"}
+    # the simulator's truth went to the user's click, the dreamer and the judge only
+    assert set(s["provenance"]["oracle_reads"]) <= {"user", "dreamer", "judge"}
 
 
-def test_the_dream_starts_from_I0_without_the_robot_and_reports_the_thumb():
+def test_oracle_perception_is_a_named_upper_bound():
+    s = run_task("bread_in_bowl", 0, None, RunOptions(frames=24, num_points=200, steps=24, rollout_fps=0, oracle=True))
+    assert s["success"] is True, s["reason"]
+    assert s["perception"]["oracle"] is True and s["grasp"]["reason"] == "thumb"  # the dreamer's pinch point
+    assert "oracle" in s["provenance"]["oracle_reads"]
+
+
+def test_the_dream_starts_from_I0_and_gives_only_what_a_video_model_gives():
     world = sim.World.from_scene("open_drawer", 2)
     world.set_visible("robot", False)
-    rgb0 = world.render("front").rgb
-    v = SimDreamer("open_drawer", 2, frames=12).generate("", rgb0)
+    view = world.render("front")
+    v = SimDreamer("open_drawer", 2, frames=12).generate("", view.rgb)
     assert v.frames.shape == (12, 480, 640, 3) and v.provenance["first_frame_max_diff_to_I0"] == 0
-    assert np.isnan(v.thumb[0]).all() and np.isfinite(v.thumb[1:]).all()
+    assert v.thumb is None  # a video model reports no hand
     assert v.provenance["final_joint_position"] > 0.2  # the drawer slid out in the dream
-    assert v.depth.shape == (12, 480, 640)
+    # the depth is relative: an unknown affine map of the true depth (with noise), not metric
+    rel, true = v.depth[0][view.depth > 0].astype(float), np.asarray(view.depth)[view.depth > 0].astype(float)
+    A = np.c_[true, np.ones_like(true)]
+    (s_, b_), *_ = np.linalg.lstsq(A, rel, rcond=None)
+    assert abs(s_ - 1.0) > 0.05 or abs(b_) > 0.02
+    assert np.median(np.abs(A @ [s_, b_] - rel)) < 0.02 * s_
+    oracle = SimDreamer("open_drawer", 2, frames=12, depth="metric", report_thumb=True).generate("", view.rgb)
+    assert np.isnan(oracle.thumb[0]).all() and np.isfinite(oracle.thumb[1:]).all()
+    np.testing.assert_allclose(oracle.depth[0], view.depth, atol=1e-6)
 
 
 def test_thumb_near_the_handle_selects_the_handle_grasp_else_the_movable_part():
@@ -71,22 +88,13 @@ def test_grasp_window_ends_when_the_hand_lets_go():
 
 
 def test_a_flow_without_visible_points_fails_honestly(tmp_path, monkeypatch):
-    real = run_mod._flow_stages
+    from d2f.flow import track
 
-    def hide_everything(*a, **k):
-        stages, fopts, mask = real(*a, **k)
-        fopts.outlier_min_m = None
+    def blind(self, frames, queries, progress=False):
+        T = len(frames)
+        return np.repeat(queries[None], T, axis=0), np.zeros((T, len(queries)), bool)
 
-        class Blind:
-            name = "blind"
-
-            def track(self, frames, queries, progress=False):
-                T = len(frames)
-                return np.repeat(queries[None], T, axis=0), np.zeros((T, len(queries)), bool)
-        stages.tracker = Blind()
-        return stages, fopts, mask
-
-    monkeypatch.setattr(run_mod, "_flow_stages", hide_everything)
+    monkeypatch.setattr(track.LucasKanade, "track", blind)
     s = run_task("bread_in_bowl", 1, tmp_path, SMALL)
     assert s["success"] is False and s["stage"] == "flow" and "visible" in s["reason"]
     assert json.loads((tmp_path / "summary.json").read_text())["success"] is False
@@ -100,7 +108,7 @@ def test_an_unreachable_grasp_fails_honestly(tmp_path, monkeypatch):
 
     monkeypatch.setattr(execute.Driver, "ik", no_ik)
     s = run_task("bread_in_bowl", 1, None, SMALL)
-    assert s["success"] is False and s["stage"] == "approach" and "unreachable" in s["reason"]
+    assert s["success"] is False and s["stage"] == "approach" and "reachable" in s["reason"]
 
 
 def test_a_lost_grasp_fails_honestly(monkeypatch):
@@ -137,36 +145,34 @@ def test_cli_run_and_eval(tmp_path, capsys):
     assert main(["run", "--task", "bread_in_bowl", "--video-generator", "file", "--out", str(tmp_path / "r")]) == 2
 
 
-def test_open_drawer_end_to_end_grasps_the_handle_by_the_thumb(tmp_path):
+def test_open_drawer_end_to_end_grasps_the_drawer_without_a_thumb(tmp_path):
     from d2f.tasks.specs import handle_position, task_spec
 
-    s = run_task("open_drawer", 2, None, RunOptions(frames=32, num_points=200, steps=24, rollout_fps=0))
+    s = run_task("open_drawer", 2, None, RunOptions(frames=32, num_points=300, steps=24, rollout_fps=0))
     assert s["success"] is True, s["reason"]
-    assert s["grasp"]["reason"] == "thumb" and s["grasp"]["distance_m"] <= 0.02
+    assert s["grasp"]["articulated"] is True and s["grasp"]["reason"] in ("thumb", "movable_part")
     world = sim.World.from_scene("open_drawer", 2)
     spec = task_spec("open_drawer")
     bar = np.asarray(world.link_pose("cabinet", "drawer")) @ np.r_[handle_position(spec, sim.scene_path("open_drawer")), 1.0]
-    assert np.linalg.norm(np.asarray(s["grasp"]["pose"])[:3, 3] - bar[:3]) < 0.03  # on the handle bar
+    assert np.linalg.norm(np.asarray(s["grasp"]["pose"])[:3, 3] - bar[:3]) < 0.07  # on the drawer's front, at its handle
 
 
-def test_without_a_thumb_the_pipeline_grasps_the_movable_part(monkeypatch):
-    from d2f.tasks import dreamer
+def test_the_movable_part_is_found_from_the_flow_alone():
+    """The oven's door from the flow's movable-part filter (paper appendix), against the simulator's
+    segmentation of the door (read here by the test only)."""
+    from d2f.pipeline.grasp import movable_part_mask
+    from d2f.pipeline.flow import LocalizerSpec, make_localizer, perceive_flow
+    from d2f.sim.oracle import SimOracle
+    from d2f.sim.robot import observe
 
-    real = dreamer.SimDreamer.generate
-
-    def no_hand_seen(self, *a, **k):
-        v = real(self, *a, **k)
-        v.thumb = None  # as if the hand detector found nothing
-        return v
-
-    monkeypatch.setattr(dreamer.SimDreamer, "generate", no_hand_seen)
-    s = run_task("open_oven", 0, None, RunOptions(frames=32, num_points=300, steps=24, rollout_fps=0))
-    assert s["grasp"]["reason"] == "movable_part" and s["grasp"]["distance_m"] <= 0.02
     world = sim.World.from_scene("open_oven", 0)
-    world.set_visible("robot", False)
-    cam = world.camera("front")
-    view = world.render(cam)
-    pts, uv = sim.backproject(view.depth, cam, 2)
-    door = pts[view.seg[uv[:, 1], uv[:, 0]] == world.segmentation_id("oven", "door")]
-    g = np.asarray(s["grasp"]["pose"])[:3, 3]
-    assert np.linalg.norm(door - g, axis=1).min() < 0.02  # on the door, not the oven's body
+    oracle = SimOracle(world)
+    obs = observe(world)
+    video = SimDreamer("open_oven", 0, frames=32, oracle=oracle).generate("", obs.rgb)
+    flow = perceive_flow(obs, video, make_localizer(LocalizerSpec(point=oracle.click("oven")), obs), num_points=400, hand=False)
+    part = movable_part_mask(flow, flow.mask)
+    with oracle.role("judge"):
+        door = oracle.mask("oven", link="door")
+        body = oracle.mask("oven") & ~door
+    assert (part & door).sum() > 0.8 * part.sum()  # what moves is the door
+    assert (part & body).sum() < 0.1 * part.sum()

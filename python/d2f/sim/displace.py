@@ -1,7 +1,7 @@
 """A scene with the robot's base displaced and rotated in the world (issue 12, "frames").
 
-`displaced_scene` moves *everything* of a scene — the robot's base, every body, articulation, camera
-and arc of random placement — by one rigid transform (a translation and a yaw about the vertical),
+`displaced_scene` moves *everything* of a scene — the robot's base, every body, articulation and arc
+of random placement; the cameras are mounted relative to the base already — by one rigid transform (a translation and a yaw about the vertical),
 so the task is the same relative to the robot while the world frame and the robot's base frame
 differ. A pipeline that mixes the two frames fails on it; one that works in the base frame does not.
 The shipped ``scenes/frames/*_displaced.yaml`` are made by ``d2f scene displace`` (a test checks that
@@ -78,15 +78,6 @@ def displaced_scene(source: str | Path, xyz=DISPLACEMENT["xyz"], yaw: float = DI
             c = T @ np.r_[arc["center"][0], arc["center"][1], 0.0, 1.0]
             arc["center"] = [round(float(c[0]), 9), round(float(c[1]), 9)]
             arc["angle"] = [round(float(a) + float(yaw), 9) for a in arc["angle"]]
-    for cam in out.get("cameras", []):
-        la = cam.get("look_at")
-        if la is not None:
-            la["eye"] = [round(float(v), 9) for v in (T @ np.r_[la["eye"], 1.0])[:3]]
-            la["target"] = [round(float(v), 9) for v in (T @ np.r_[la["target"], 1.0])[:3]]
-            if "up" in la:
-                la["up"] = [round(float(v), 9) for v in T[:3, :3] @ np.asarray(la["up"], float)]
-        elif "T_robot_cam" in cam:
-            cam["T_robot_cam"] = (T @ np.asarray(cam["T_robot_cam"], float)).round(9).tolist()
     for s in [sh for b in out.get("bodies", []) for sh in b.get("shapes", [])] + \
              [sh for a in out.get("articulations", []) for sh in (a.get("base", {}).get("shapes", []) +
                                                                  [x for lk in a.get("links", []) for x in lk.get("shapes", [])])]:

@@ -1,9 +1,10 @@
 """The simulated robot's senses: what its calibrated camera and its joints give (issue 12).
 
-The simulator's cameras are placed in the *world*; a robot's camera is calibrated to the robot's
-*base*. :func:`calibrated_camera` converts at this edge (T_base_cam = T_world_base⁻¹ · T_world_cam), so
+A robot's camera is calibrated to the robot's *base*, and so are the simulator's cameras: a scene's
+``T_robot_cam`` / ``look_at`` place a camera relative to the robot's base (the renderer composes it
+with the base's pose in the world). :func:`calibrated_camera` hands it over as that calibration, so
 everything downstream is in the base frame whether or not the base sits at the world's origin (the
-displaced-base scene tests it). :func:`observe` renders the robot-free RGB-D view the pipeline starts
+displaced-base scenes test it). :func:`observe` renders the robot-free RGB-D view the pipeline starts
 from (paper Sec. III-B: the robot out of view) — RGB and depth only, never the segmentation.
 """
 
@@ -19,8 +20,7 @@ def calibrated_camera(world, name: str = "front"):
     from d2f.flow.camera import Camera
 
     cam = world.camera(name)
-    T_base = np.asarray(world.robot_base_pose)
-    return Camera(cam.width, cam.height, np.asarray(cam.K), np.linalg.solve(T_base, np.asarray(cam.T_robot_cam)))
+    return Camera(cam.width, cam.height, np.asarray(cam.K), np.asarray(cam.T_robot_cam))
 
 
 def observe(world, camera: str = "front", instruction: str = "", *, hide_robot: bool = True):

@@ -14,9 +14,12 @@ from d2f.tasks.specs import task_spec
 __all__ = ["evaluate_tasks", "format_table"]
 
 
-def format_table(rows: list[dict], command: str = "") -> str:
-    """Markdown: task | successes | mean metric | failures by stage."""
-    lines = ["| task | success | metric (mean) | failures |", "|---|---|---|---|"]
+def format_table(rows: list[dict], command: str = "", oracle: bool = False) -> str:
+    """Markdown: task | successes | mean metric | failures by stage, under a line saying whether
+    perception was oracle (simulator truth) or not."""
+    lines = [("Perception: **oracle** (simulator truth stands in for perception — an upper bound)" if oracle else
+              "Perception: **not oracle** (the robot's RGB-D view, one click, the video; the simulator dreams and judges only)"),
+             "", "| task | success | metric (mean) | failures |", "|---|---|---|---|"]
     for r in rows:
         fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items())) or "—"
         lines.append(f"| {r['title']} | {r['successes']}/{r['trials']} | {r['metric_mean']:.1f} {r['metric_name']} | {fails} |")
@@ -35,20 +38,31 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
         spec = task_spec(task)
         base = out if len(tasks) == 1 else out / task
         ok, metrics, failures, t0 = 0, [], {}, time.perf_counter()
+        metric_name = None
         for k in range(trials):
-            s = run_task(task, seed + k, base / "trials" / str(k), options)
+            try:
+                s = run_task(task, seed + k, base / "trials" / str(k), options)
+            except Exception as e:  # one trial's crash never loses the table: it is recorded and counted
+                s = {"task": task, "title": spec.title, "seed": seed + k, "success": False, "metric": None, "metric_name": None,
+                     "stage": "error", "reason": f"{type(e).__name__}: {e}",
+                     "perception": {"oracle": bool(getattr(options, "oracle", False))}}
+                write_bytes_atomic(base / "trials" / str(k) / "summary.json", json.dumps(s, indent=2).encode())
+            metric_name = s["metric_name"] or metric_name
             ok += bool(s["success"])
             if s["metric"] is not None:
                 metrics.append(float(s["metric"]))
             if not s["success"]:
                 failures[s["stage"] or "?"] = failures.get(s["stage"] or "?", 0) + 1
             if progress:
+                why = "" if s["success"] else f" ({s['stage']}: {str(s['reason'])[:120]})"
                 print(f"[{spec.title}] trial {k + 1}/{trials} (seed {seed + k}): {'success' if s['success'] else 'failure'} "
-                      f"{s['metric']} — {ok}/{k + 1} so far, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+                      f"{s['metric']}{why} — {ok}/{k + 1} so far, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
         rows.append({"task": task, "title": spec.title, "trials": trials, "successes": ok,
-                     "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": s["metric_name"], "failures": failures})
-    command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed} --out {out}"
-    table = format_table(rows, command)
+                     "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": metric_name or "", "failures": failures,
+                     "oracle": bool(getattr(options, "oracle", False)), "wall_s": round(time.perf_counter() - t0, 1)})
+    oracle = bool(getattr(options, "oracle", False))
+    command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed}{' --oracle' if oracle else ''} --out {out}"
+    table = format_table(rows, command, oracle=oracle)
     write_bytes_atomic(out / "table.md", table.encode())
     write_bytes_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
     return table
