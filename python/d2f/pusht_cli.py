@@ -175,7 +175,7 @@ def _perception(oracle: bool, observation: str, flow: str) -> dict:
 
     seg = segmentation_name(oracle)
     return {"oracle": bool(oracle), "observation": observation, "segmentation": seg,
-            "localizer": ("simulator segmentation of I0 (oracle)" if oracle else "pusht-rgbd-segment (the T from D0)")
+            "localizer": ("simulator segmentation of I0 (oracle)" if oracle else "pusht-rgbd-segment")
             if flow == "dreamed" else "none (scripted flow)",
             "depth": _depth_name(None, oracle, "planar") if flow == "dreamed" else "none (scripted flow)",
             "stop": "the simulator's success test (oracle)" if oracle else

@@ -159,7 +159,7 @@ def test_oracle_flag_names_the_upper_bound(tmp_path, capsys):
     doc = json.loads((tmp_path / "results.json").read_text())
     r = doc["results"]["heuristic"][0]
     assert doc["perception"]["oracle"] is True and r["perception"]["oracle"] is True
-    assert r["perception"]["depth"] == "dream metric depth (oracle)" and r["perception"]["localizer"] == "mask"
+    assert r["perception"]["depth"] == "dream metric depth (oracle)" and r["perception"]["localizer"] == "simulator segmentation of I0 (oracle)"
     assert set(r["perception"]) >= {"oracle", "localizer", "depth", "observation", "segmentation"}
 
 

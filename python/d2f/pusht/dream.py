@@ -245,13 +245,14 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
     the T's mask on I0 is segmented from D0 (`d2f.pusht.segment`), and the flow is lifted by planar
     rigid PnP against D0 (``depth="planar"``, the default: `d2f.pusht.lift`, the T slides on the board),
     by general rigid mode (``"rigid"``, 6-DoF PnP against D0) or with the dream's relative depth aligned
-    to D0 by scale and shift (``"relative"``). ``world``: the episode's world, whose cameras the pipeline renders,
-    with ``sim``, its `SimOracle`, for the dreamer (else both are made here from the scene seed). ``oracle``: today's shortcuts, the upper bound — the
-    renderer's segmentation of I0, the dream's metric depth and per-frame masks.
+    to D0 by scale and shift (``"relative"``). ``world``: the episode's world, whose cameras the
+    pipeline renders, with ``sim``, its `SimOracle`, for the dreamer (else both are made here from the
+    scene seed). ``oracle``: today's shortcuts, the upper bound — the renderer's segmentation of I0,
+    the dream's metric depth and per-frame masks.
 
     ``generator``: a `d2f.video.VideoGenerator` (e.g. `d2f.video.FileGenerator`) to take the video from
     instead of the dream; it gets the prompt, I0 and the goal image. Without a depth video its flow is
-    lifted in rigid mode and there are no per-frame masks."""
+    lifted against D0 (planar PnP; 6-DoF rigid mode under the oracle) and there are no per-frame masks."""
     import d2f.sim
     from d2f.flow import Camera, FlowOptions, FlowStages, GivenMask, ProvidedDepth, extract_flow, make_inputs
     from d2f.pusht.perception import Perception
@@ -299,7 +300,8 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
     flow.provenance["mask"] = ("given: the simulator's segmentation of I0 (oracle)" if oracle else
                                "the T segmented from D0: board plane + the T's height band (d2f.pusht.segment)")
     flow.provenance["part_masks"] = video.provenance.get("masks", "none") if masks is not None else "none"
-    flow.provenance["perception"] = {"oracle": bool(oracle), "localizer": localizer.name,
+    flow.provenance["perception"] = {"oracle": bool(oracle),
+                                     "localizer": "simulator segmentation of I0 (oracle)" if oracle else localizer.name,
                                      "depth": _depth_name(source, oracle, depth)}
     return video, flow
 
