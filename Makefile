@@ -51,6 +51,7 @@ bench: build
 	$(PY) bench/sim.py
 	$(PY) bench/flow.py
 	$(PY) bench/push_t.py
+	$(PY) bench/run_task.py
 
 clean:
 	rm -rf $(BUILD)

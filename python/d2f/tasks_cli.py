@@ -109,7 +109,7 @@ def run(args) -> int:
             raise ValueError(f"d2f run takes one --dynamics model, got {len(dyn)}")
         return run_one(dyn[0], args.seed, planner_seed=args.planner_seed, r=args.r, max_pushes=args.max_pushes,
                        observation=args.observation, flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out,
-                       quiet=args.quiet, video=args.video if args.video_generator == "file" else None)
+                       quiet=args.quiet, video=args.video if args.video_generator == "file" else None, oracle=args.oracle)
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
@@ -130,7 +130,8 @@ def evaluate(args) -> int:
         from d2f.pusht_cli import run_ablation
 
         return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
-                            flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet)
+                            flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet,
+                            oracle=args.oracle)
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
     opts = _options(args)

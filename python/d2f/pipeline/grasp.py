@@ -149,17 +149,19 @@ def propose_grasps(obs, scene, *, solid_below_surface: bool = True, seeds: int =
                                   seeds=seeds, seed=seed)
 
 
-def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, movable_points=None,
-                object_points=None, radius: float = 0.02, limit: int = 8) -> tuple[list[int], list[str], int | None]:
+def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, approaches=None, closings=None,
+                movable_points=None, object_points=None, radius: float = 0.02, limit: int = 8) -> tuple[list[int], list[str], int | None]:
     """Indices of grasp candidates (TCP positions ``centers`` (G, 3) [m]) in the order to try them,
     their reasons, and the thumb's frame when the thumb decided (paper appendix "Grasp Selection").
 
     With a thumb track (``flow.thumb``) that comes within ``radius`` (2 cm) of a grasp: that grasp at
     the earliest frame, then the others within ``radius`` of the thumb there, nearest first. Otherwise
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
-    ``radius`` of that distance tie. Among them (ours), for an articulated part the grasps farthest
-    along the direction the part starts to move come first (to 1 cm: its leading side, where handles
-    are), then where the flow moves the most (farthest from its hinge); for a rigid object, grasps whose
+    ``radius`` of that distance tie. Among them (ours), for an articulated part the grasps whose
+    fingers close along the direction the part starts to move (``closings`` (G, 3), within 45°: they
+    hold it by its shape, not by friction) come first, then those farthest along that direction (to
+    1 cm: its leading side, where handles are), then where the flow moves the most (farthest from its
+    hinge); for a rigid object, grasps whose
     approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then those
     nearest the object's centre across (to 1 cm), nearest its mid-height (to 5 mm), best antipodal ``scores``
     (centre and height from ``object_points``, the observed object, when given).
@@ -202,11 +204,15 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
         reach[~np.isfinite(reach)] = np.nan
         d_hat = direction / max(float(np.linalg.norm(direction)), 1e-9) if np.all(np.isfinite(direction)) else np.zeros(3)
         lead = -np.round((g @ d_hat) / 0.01)
+        # fingers that close along the pull hold the part by its shape (one finger behind the handle);
+        # across it, by friction only
+        along = np.zeros(len(g)) if closings is None else \
+            -(np.abs(np.asarray(closings, dtype=np.float64) @ d_hat) >= np.cos(np.radians(45.0))).astype(float)
         key = []
         for i in tied:
             near = np.isfinite(reach) & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
             key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
-        tied = tied[np.lexsort((np.asarray(key), lead[tied]))]
+        tied = tied[np.lexsort((np.asarray(key), lead[tied], along[tied]))]
     else:
         # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the
         # paper adds its top-down virtual camera for them: on a table they hold against gravity), then
@@ -281,7 +287,8 @@ def grasp_set(obs, flow, mask: np.ndarray, *, articulated: bool | None = None, g
         raise ValueError("no collision-free grasp candidate on the object")
     centers = np.array([np.asarray(g.pose)[:3, 3] for g in cands])
     order, reasons, t = rank_grasps(centers, flow, articulated=articulated, scores=[float(g.score) for g in cands],
-                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands], movable_points=scene.object_points,
+                                    approaches=[np.asarray(g.pose)[:3, 2] for g in cands],
+                                    closings=[np.asarray(g.pose)[:3, 1] for g in cands], movable_points=scene.object_points,
                                     object_points=scene.object_points)
     return GraspSet(poses=np.array([np.asarray(g.pose) for g in cands]), widths=np.array([float(g.width) for g in cands]),
                     scores=np.array([float(g.score) for g in cands]), views=[str(g.view.name) for g in cands],
