@@ -21,11 +21,6 @@ class MediapipeHand:
     name = "mediapipe-hands"
 
     def __init__(self, min_detection_confidence: float = 0.5, model_complexity: int = 1, video_mode: bool = True):
-        import os
-
-        # mediapipe's C++ logs a warning per graph to stderr ("Feedback manager requires ..."); keep its
-        # errors only, unless the user asked for more
-        os.environ.setdefault("GLOG_minloglevel", "2")
         try:
             import mediapipe  # noqa: F401
         except ImportError as e:
