@@ -92,7 +92,7 @@ def test_every_task_on_the_displaced_base_scene(task):
     world = sim.World.from_scene(scene, 3)
     assert np.linalg.norm(np.asarray(world.robot_base_pose)[:3, 3]) > 0.3
     with enforce():
-        s = run_task(task, 3, None, RunOptions(frames=32, num_points=300, steps=24, rollout_fps=0, scene=str(scene)))
+        s = run_task(task, 3, None, RunOptions(rollout_fps=0, scene=str(scene)))
     assert s["success"] is True, s["reason"]
 
 

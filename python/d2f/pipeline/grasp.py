@@ -122,21 +122,6 @@ def movable_part_mask(flow, mask: np.ndarray, radius_px: float = 12.0) -> np.nda
     return out
 
 
-def _early_direction(disp: np.ndarray, moved_m: float = 0.03) -> np.ndarray | None:
-    """Unit direction of the mean displacement (T, k, 3 → 3) of some points at the first frame it
-    reaches ``moved_m`` (else its largest); None when they never move."""
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        mean = np.nanmean(disp, axis=1)
-    size = np.linalg.norm(mean, axis=1)
-    ok = np.isfinite(size)
-    if not ok.any() or np.nanmax(size) < 1e-3:
-        return None
-    early = np.nonzero(ok & (size >= moved_m))[0]
-    t = int(early[0]) if len(early) else int(np.nanargmax(np.where(ok, size, -1.0)))
-    return mean[t] / size[t]
-
-
 def _extent_centre(points: np.ndarray) -> np.ndarray:
     """The middle of the points' extent across (along their horizontal principal axes, 2–98 %
     percentiles) at their mean height: unlike the mean, not drawn towards the side the camera sees
@@ -173,8 +158,8 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     the earliest frame, then the others within ``radius`` of the thumb there, nearest first. Otherwise
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
     ``radius`` of that distance tie. Among them (ours), for an articulated part the grasps whose
-    fingers close along the direction the part starts to move (``closings`` (G, 3), in 10° steps of
-    the angle: they hold it by its shape, not by friction) come first, then those farthest along that direction (to
+    fingers close along the direction the part starts to move (``closings`` (G, 3), within 45°: they
+    hold it by its shape, not by friction) come first, then those farthest along that direction (to
     1 cm: its leading side, where handles are), then where the flow moves the most (farthest from its
     hinge); for a rigid object, grasps whose
     approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then those
@@ -203,10 +188,10 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     d = np.linalg.norm(g[:, None, :] - movable[None, :, :], axis=2).min(axis=1)
     tied = np.nonzero(d <= d.min() + radius)[0]
     if articulated:
-        # ours (the paper's rule leaves the choice among the part's grasps open): fingers closing along
-        # the part's motion first (below); then its leading side — the grasps farthest along the
-        # direction it starts to move (a drawer's front, a door's handle standing off it: where a hand
-        # pulls), to 1 cm; then where the flow moves the most (farthest from a hinge)
+        # ours (the paper's rule leaves the choice among the part's grasps open): the part's leading
+        # side first — the grasps farthest along the direction its points start to move (a drawer's
+        # front, a door's handle standing off it: where a hand pulls), to 1 cm; then where the flow
+        # moves the most (farthest from a hinge)
         P, V = flow.points, flow.visible
         disp = np.where((V & vis0[None, :])[..., None], P - P[0][None], np.nan)
         with np.errstate(all="ignore"), warnings.catch_warnings():
@@ -219,20 +204,14 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
         reach[~np.isfinite(reach)] = np.nan
         d_hat = direction / max(float(np.linalg.norm(direction)), 1e-9) if np.all(np.isfinite(direction)) else np.zeros(3)
         lead = -np.round((g @ d_hat) / 0.01)
-        # fingers that close along the part's motion where they hold it (its local direction: the
-        # tangent of a door's arc at its handle) hold it by its shape, one finger behind the handle;
-        # across it, by friction only — in 10° steps of the angle (a slanted pinch slips off a bar)
-        along = np.zeros(len(g))
+        # fingers that close along the pull hold the part by its shape (one finger behind the handle);
+        # across it, by friction only
+        along = np.zeros(len(g)) if closings is None else \
+            -(np.abs(np.asarray(closings, dtype=np.float64) @ d_hat) >= np.cos(np.radians(45.0))).astype(float)
         key = []
         for i in tied:
-            near = vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
-            key.append(-float(np.nanmedian(reach[near & np.isfinite(reach)])) if (near & np.isfinite(reach)).any() else 0.0)
-            if closings is None or not near.any():
-                continue
-            local = _early_direction(disp[:, near])
-            if local is not None:
-                c_i = np.asarray(closings[i], dtype=np.float64)
-                along[i] = np.floor(np.degrees(np.arccos(np.clip(abs(float(c_i @ local)), 0.0, 1.0))) / 10.0)
+            near = np.isfinite(reach) & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
+            key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
         tied = tied[np.lexsort((np.asarray(key), lead[tied], along[tied]))]
     else:
         # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the

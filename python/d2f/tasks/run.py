@@ -61,6 +61,10 @@ class RunOptions:
     scene: str | None = None
 
 
+GRASP_CLEARANCE = 0.008  # [m] each side: d2f::cloud::GraspOptions::clearance, in the candidates' widths
+PINCH_SHARE = 0.6  # a grasp closing to under this share of the object's width there has pinched an edge
+
+
 class _Failure(Exception):
     """An expected way for a run to end without success; its message is the summary's reason."""
 
@@ -199,18 +203,33 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         jp = {"velocity_scale": opts.speed, "acceleration_scale": opts.speed}
 
         with stage("approach"):
-            G, pre, q_pre, gi, q_g_planned, trial_plan = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw)
-            width = float(grasps.widths[gi])
+            # the grasps with a working plan, best first; one that the fingers feel go wrong (closed on
+            # nothing, or pinching an edge: much narrower than the candidate's contact distance) is let
+            # go and the next one tried — proprioception, what the robot's own gripper tells it
+            options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw)
+            attempts = []
+            for G, pre, q_pre, gi, q_g_planned, trial_plan in options:
+                width = float(grasps.widths[gi])
+                contact = width - 2 * GRASP_CLEARANCE
+                world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
+                driver.move_joints(q_pre)
+                driver.line(pre, G, q_pre, steps=6, duration=1.0)
+                g = world.gripper_close(opts.grip_force, 0.6)
+                driver.step(24)
+                felt = float(world.gripper_width)
+                attempts.append({"index": int(gi), "closed_width_m": round(felt, 4), "contact_m": round(contact, 4)})
+                if felt >= 0.004 and felt >= PINCH_SHARE * contact:
+                    break
+                world.gripper_open(min(0.08, width), 0.4)
+                driver.line(G, pre, np.asarray(world.robot_q), steps=6, duration=0.8)
+            else:
+                last = attempts[-1]
+                raise _Failure("grasp", f"the fingers closed on nothing or on an edge in {len(attempts)} grasp(s) "
+                                        f"(width {1000 * last['closed_width_m']:.1f} mm, the object "
+                                        f"{1000 * last['contact_m']:.1f} mm across)")
             if gi != grasps.chosen:
-                S.grasp.update(index=gi, note="the first choice had no working plan; the next in the order")
-            S.grasp.update(pose=G.round(5).tolist(), width_m=round(width, 4), view=grasps.views[gi])
-            world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
-            driver.move_joints(q_pre)
-            driver.line(pre, G, q_pre, steps=6, duration=1.0)
-            g = world.gripper_close(opts.grip_force, 0.6)
-            driver.step(24)
-            if world.gripper_width < 0.004:
-                raise _Failure("grasp", f"the fingers closed on nothing (width {1000 * world.gripper_width:.1f} mm)")
+                S.grasp.update(index=gi, note="a later grasp in the order: the first had no working plan or did not hold")
+            S.grasp.update(pose=G.round(5).tolist(), width_m=round(width, 4), view=grasps.views[gi], attempts=attempts)
             S.grasp["closed_width_m"] = round(float(g.width), 4)
             judge.grasped(driver.tcp_world())
 
@@ -333,9 +352,9 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
 
 
 def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict):
-    """The grasp (in the order), its flip and an IK seed whose flow-following plan from the grasp
-    works (kinematically, before moving); then the nearer pre-grasp. Returns (G, pre, q_pre, index,
-    q_grasp, the trial plan or None)."""
+    """Up to three grasps (in the order; each with its flip and an IK seed) whose flow-following plan
+    from the grasp works (kinematically, before moving), then the nearer pre-grasp. Returns a list of
+    (G, pre, q_pre, index, q_grasp, the trial plan or None), the one to try first first."""
     from d2f.tasks.execute import IkFailure
 
     q_home = np.asarray(driver.world.robot_q)
@@ -346,10 +365,10 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
     facing[0] = np.arctan2(G0[1, 3], G0[0, 3])  # the shoulder turned towards the grasp
     moves = ([0, 0, 0, 0.4, 0, -0.8, 0], [0, 0, 0.6, 0, -0.6, -0.5, 0], [0, 0, -0.6, 0, 0.6, -0.5, 0])
     seeds = [q_home, facing] + [base + np.asarray(d) for base in (q_home, facing) for d in moves]
-    best = None
+    found: dict[int, tuple] = {}
     for gi in grasps.order:
-        if best is not None and best[0] < 1.0:
-            break  # a working plan for an earlier grasp
+        if len([f for f in found.values() if f[0] < 1.0]) >= 3:
+            break  # three grasps with a working plan are enough to try
         pose = np.asarray(grasps.poses[gi])
         for seed_q in seeds:
             done = False
@@ -367,17 +386,19 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
                 except ValueError:
                     trial, plan_ok, err = None, False, np.inf
                 cost = (0.0 if plan_ok else 100.0) + err + 0.01 * float(np.abs(q_pre - q_home).sum())
-                if best is None or cost < best[0]:
-                    best = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
+                if gi not in found or cost < found[gi][0]:
+                    found[gi] = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
                 if plan_ok and err < 0.01:
                     done = True
                     break
             if done:
                 break
-    if best is None:
+    if not found:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
-    _, G, pre, q_pre, gi, q_g, trial = best
-    return G, pre, q_pre, gi, q_g, trial
+    # the order's first grasp with a working plan (within 1 cm of the flow) first, then the others by cost
+    good = [found[gi] for gi in grasps.order if gi in found and found[gi][0] < 1.0]
+    rest = sorted((f for f in found.values() if f[0] >= 1.0), key=lambda f: f[0])
+    return [f[1:] for f in (good + rest)][:3]
 
 
 def _retreat(driver, robot, world) -> int:
