@@ -163,7 +163,8 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
                    help="dreamed: flow extracted from the Push-T dream by d2f.flow; scripted-sim-state: scripted from the observed initial pose to the goal, no video")
     e.add_argument("--checkpoint-dir", default=None, help="learned models' checkpoints (default: the shipped ones)")
     e.add_argument("--oracle", action="store_true",
-                   help="oracle perception, a named upper bound: the simulator's shortcuts instead of perception (Push-T: "
+                   help="oracle perception, a named upper bound: the simulator's shortcuts instead of perception (the "
+                        "tasks: segmentation mask and part labels, the dreamer's metric depth and pinch point; Push-T: "
                         "the renderer's segmentation of the T, the dream's metric depth and masks for the flow, the "
                         "simulator's success test as the replanning stop; allows --observation sim-state)")
 
