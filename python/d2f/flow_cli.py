@@ -38,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                         "there (paper appendix)")
     p.add_argument("--parts", help="rigid mode: a part label image on I0 (.npy H×W int or PNG); one PnP pose per part")
     p.add_argument("--smooth", type=int, default=1, help="temporal smoothing window [frames] (1: none)")
-    p.add_argument("--out", required=True, help="output ObjectFlow .npz")
+    p.add_argument("--out", required=True, help="output ObjectFlow .npz (its health verdict: <out>.health.json)")
+    p.add_argument("--deformable", action="store_true", help="the object deforms: the health check does not test rigidity")
     p.add_argument("--no-overlay", action="store_true", help="skip the overlay video and the 3D plot")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -106,7 +107,14 @@ def run(args: argparse.Namespace) -> int:
     stages = _stages(args, inputs)
     opts = FlowOptions(n=args.num_points, seed=args.seed, movable_only=args.movable_only, smooth_window=args.smooth)
     flow = extract_flow(inputs, stages, opts, progress=not args.quiet)
+    from d2f.flow.health import assess
+
+    health = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=args.deformable)
+    flow.provenance["health"] = health.to_dict()
     flow.save(out)
+    health.save(out.with_name(out.stem + ".health.json"))
+    print(f"health: {'usable' if health.usable else 'UNUSABLE — ' + '; '.join(health.reasons())} → "
+          f"{out.with_name(out.stem + '.health.json')}")
     T, n = flow.points.shape[:2]
     print(f"flow: {T} frames × {n} points, {100 * flow.visible.mean():.1f}% visible, "
           f"{int(flow.movable.sum())} movable → {out}")

@@ -25,6 +25,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--dream-depth", choices=["auto", "rigid", "video"], default="auto",
                    help="the dream's depth: its relative depth video aligned to D0 (auto, video) or rigid PnP against D0")
     t.add_argument("--scene", help="a scene file instead of the task's (e.g. scenes/frames/*.yaml)")
+    t.add_argument("--dream-failure", choices=["morph", "hallucinate", "camera"],
+                   help="the sim dreamer's video goes wrong on purpose from its middle (for the flow's health check)")
+    p.add_argument("--force", action="store_true", help="plan even from a flow its health check calls unusable")
+    p.add_argument("--deformable", action="store_true", help="the object deforms: the health check does not test rigidity")
     f = p.add_argument_group("a real robot's files (no --task)")
     f.add_argument("--rgb", help="I0: the robot camera's RGB image (PNG/JPEG)")
     f.add_argument("--depth", dest="depth_image", help="D0: depth registered to I0 (.npy [m] or 16-bit PNG [mm])")
@@ -81,7 +85,8 @@ def _options(args):
         raise ValueError(f"expected --seed >= 0, got {args.seed}")
     return RunOptions(generator=getattr(args, "video_generator", "sim"), video=getattr(args, "video", None),
                       frames=args.frames, num_points=args.num_points, steps=args.steps, oracle=bool(getattr(args, "oracle", False)),
-                      depth=getattr(args, "dream_depth", "auto"), scene=getattr(args, "scene", None))
+                      depth=getattr(args, "dream_depth", "auto"), scene=getattr(args, "scene", None),
+                      force=bool(getattr(args, "force", False)), dream_failure=getattr(args, "dream_failure", None))
 
 
 def verdict(s: dict) -> str:
@@ -152,7 +157,7 @@ def run_files_cli(args) -> int:
     s = run_files(rgb=args.rgb, depth=args.depth_image, camera=args.camera, video=args.video, instruction=args.instruction,
                   point=args.point, box=args.box, mask=args.mask, localizer=args.localizer, models_dir=args.models_dir,
                   depth_video=args.depth_video, robot=args.robot, q0=args.q0, out=args.out, num_points=args.num_points,
-                  steps=args.steps, hand=not args.no_hand, log=log)
+                  steps=args.steps, hand=not args.no_hand, force=args.force, deformable=args.deformable, log=log)
     if s["stage"] is None:
         print(f"PLANNED: {s['plan']['waypoints']} waypoints, {s['plan']['duration_s']:.2f} s, mean point error "
               f"{1000 * s['plan']['mean_point_error_m']:.1f} mm (not executed); {s['timings_s']['total']:.1f} s")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import cv2
+import json
+
 import numpy as np
 import pytest
 
@@ -46,6 +48,9 @@ def test_flow_command_with_a_depth_video(files, capsys):
     gt, gv, _ = s.ground_truth(flow.query_px)
     assert np.median(np.linalg.norm(flow.points - gt, axis=2)[flow.visible]) < 0.01
     assert (d / "out" / "flow_tracks.mp4").stat().st_size > 1000
+    health = json.loads((d / "out" / "flow.health.json").read_text())  # issue 13: the verdict beside the flow
+    assert set(health["checks"]) == {"camera_motion", "morphing", "hallucination", "track_survival", "motion"}
+    assert health == flow.provenance["health"] and health["checks"]["camera_motion"]["severity"] == "ok"
     png = cv2.imread(str(d / "out" / "flow_3d.png"))
     assert png is not None and png.shape[0] > 100
 

@@ -56,7 +56,8 @@ FIRST_FRAME_WARN = 20.0  # mean |frame 0 − I0| [0-255] above which the video m
 
 
 def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth: str = "rigid", hand: bool = True,
-                  object_name: str = "", seed: int = 0, parts="movable", movable_only: bool = True, warn=None):
+                  object_name: str = "", seed: int = 0, parts="movable", movable_only: bool = True, warn=None,
+                  deformable: bool = False):
     """The `ObjectFlow` of ``video`` (`d2f.video.Video`, frame 0 ≈ I0) seen from ``obs``.
 
     ``depth``: ``"rigid"`` (PnP per part against D0; ``parts`` = ``"movable"``, the movable-part
@@ -66,7 +67,8 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
     points stay visible (paper appendix). ``hand``: mediapipe's thumb track on the frames, lifted at the
     flow's depth (``flow.thumb`` None where no hand is found). A video of another size than I0 is resized
     when its aspect ratio matches and refused otherwise; one whose frame 0 differs from I0 by more than
-    `FIRST_FRAME_WARN` on average is flagged through ``warn`` and in provenance.
+    `FIRST_FRAME_WARN` on average is flagged through ``warn`` and in provenance. The flow's health
+    (`d2f.flow.health.assess`, ``deformable`` relaxing its rigidity test) is in ``provenance["health"]``.
     """
     from d2f.flow import FlowOptions, FlowStages, ProvidedDepth, extract_flow, make_inputs
 
@@ -96,6 +98,10 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
     flow = extract_flow(inputs, stages, FlowOptions(n=num_points, seed=seed, movable_only=movable_only))
     if flow.thumb is not None and not np.isfinite(flow.thumb).any():
         flow.thumb = None
+    from d2f.flow.health import assess
+
+    flow.provenance["health"] = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask,
+                                       deformable=deformable).to_dict()
     flow.provenance["localizer"] = getattr(localizer, "info", {}) or {}
     flow.provenance["first_frame_mean_abs_diff"] = round(diff, 2)
     flow.provenance["input_notes"] = list(inputs.notes)

@@ -98,7 +98,8 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
 
 def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, box=None, mask=None,
               localizer: str | None = None, models_dir=None, depth_video=None, robot: str = "franka_panda", q0=None,
-              out, num_points: int = 600, steps: int = 48, speed: float = 0.3, hand: bool = True, log=None) -> dict:
+              out, num_points: int = 600, steps: int = 48, speed: float = 0.3, hand: bool = True, force: bool = False,
+              deformable: bool = False, log=None) -> dict:
     """``d2f run --rgb … --depth … --camera … --video … (--point|--box|--mask) --out DIR`` (module doc).
     Returns the summary (a `RunSummary` as a dict)."""
     from d2f.flow import read_video
@@ -158,10 +159,17 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             t = time.perf_counter()
             say("flow ...")
             flow = perceive_flow(obs, vid, loc, num_points=num_points, depth="video" if dv is not None else "rigid",
-                                 hand=hand, warn=warn)
+                                 hand=hand, warn=warn, deformable=deformable)
             S.timings_s["flow"] = round(time.perf_counter() - t, 3)
             flow.save(stage_dir / "flow.npz")
             S.artifacts["flow"] = str(out / "flow.npz")
+            health = flow.provenance["health"]
+            S.provenance["flow_health"] = health
+            (stage_dir / "flow.health.json").write_text(__import__("json").dumps(health, indent=2))
+            S.artifacts["flow_health"] = str(out / "flow.health.json")
+            if not health["usable"] and not force:
+                why = "; ".join(f"{k}: {c['reason']}" for k, c in health["checks"].items() if c["severity"] == "reject")
+                raise _Short("flow", f"the flow is unusable ({why}); --force plans from it anyway")
             if not flow.visible[0].any() or flow.visible[1:].sum() == 0:
                 raise _Short("flow", "the flow has no point that moves: nothing to follow")
             t = time.perf_counter()

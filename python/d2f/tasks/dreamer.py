@@ -71,8 +71,9 @@ def _pose_yaml(T: np.ndarray) -> dict:
     return {"xyz": [float(v) for v in T[:3, 3]], "rpy": _rpy(np.asarray(T)[:3, :3])}
 
 
-def compose_scene(source_yaml: Path, world, hand: dict) -> dict:
-    """The scene of ``world`` with its sampled state written in (no random draws left) and ``hand``."""
+def compose_scene(source_yaml: Path, world, hand: dict | list) -> dict:
+    """The scene of ``world`` with its sampled state written in (no random draws left) and ``hand``
+    (one body, or a list of bodies to add)."""
     import yaml  # PyYAML (a dependency of transformers)
 
     scene = yaml.safe_load(Path(source_yaml).read_text())
@@ -92,11 +93,11 @@ def compose_scene(source_yaml: Path, world, hand: dict) -> dict:
             if s.get("type") == "mesh" and not Path(s["file"]).is_absolute():
                 s["file"] = str((Path(source_yaml).parent / s["file"]).resolve())
     scene["name"] = f"{scene.get('name', 'scene')}_dream"
-    scene.setdefault("bodies", []).append(hand)
+    scene.setdefault("bodies", []).extend(hand if isinstance(hand, list) else [hand])
     return scene
 
 
-def dream_world(scene, seed: int, body: dict, original=None):
+def dream_world(scene, seed: int, body: dict | list, original=None):
     """(the scene's world at ``seed``, its copy for the dream): the copy is `compose_scene` of it with
     ``body`` added, built from a temporary file, the robot hidden when the scene has one. ``original``:
     the world to copy (the oracle's), else the scene is built anew at ``seed``. Dreamer-side: reads
@@ -159,13 +160,21 @@ class SimDreamer:
     multiplicative noise, all drawn from the seed: what a video-depth model gives, to be aligned to D0),
     ``"metric"`` (the simulator's exact depth: ``--oracle`` only) or ``"none"``. The hand's pinch point
     (``Video.thumb``) is reported only with ``report_thumb`` (``--oracle``): a video model has none.
+
+    ``failure`` makes the video go wrong on purpose from its middle on, as real video models do (issue
+    13; for testing the flow's health): ``"morph"`` — the object's texture swaps (a blue checker copy
+    takes its place); ``"hallucinate"`` — a second copy of the object appears elsewhere on the table
+    and stays; ``"camera"`` — the camera pans and slides (6°, 5 cm by the end). ``morph`` and
+    ``hallucinate`` need a rigid task (a free body to copy).
     """
+
+    FAILURES = ("morph", "hallucinate", "camera")
 
     name = "sim"
 
     def __init__(self, task: str | TaskSpec, seed: int = 0, *, frames: int = 40, fps: float = 10.0,
                  camera: str = "front", scene: str | Path | None = None, oracle=None, depth: str = "relative",
-                 report_thumb: bool = False):
+                 report_thumb: bool = False, failure: str | None = None):
         self.spec = task if isinstance(task, TaskSpec) else task_spec(task)
         if int(frames) < 8:
             raise ValueError(f"the dreamer needs at least 8 frames, got {frames}")
@@ -174,12 +183,33 @@ class SimDreamer:
         self.seed, self.frames, self.fps, self.camera = int(seed), int(frames), float(fps), camera
         self.scene = scene if scene is not None else self.spec.scene
         self.oracle, self.depth_kind, self.report_thumb = oracle, depth, bool(report_thumb)
+        if failure is not None and failure not in self.FAILURES:
+            raise ValueError(f"unknown dream failure {failure!r}; expected one of {', '.join(self.FAILURES)}")
+        if failure in ("morph", "hallucinate") and self.spec.kind != "rigid":
+            raise ValueError(f"the dream failure {failure!r} copies the task's object: it needs a rigid task, not {self.spec.name}")
+        self.failure = failure
 
     # --- the copy of the scene ------------------------------------------------------------------
     def _world(self):
         gap = self.spec.hand_width if self.spec.kind == "rigid" else self.spec.handle_width
         original = None if self.oracle is None else self.oracle.world
-        return dream_world(self.scene, self.seed, hand_body(gap), original=original)
+        bodies = [hand_body(gap)]
+        if self.failure in ("morph", "hallucinate"):
+            bodies.append(self._copy_body())
+        return dream_world(self.scene, self.seed, bodies, original=original)
+
+    def _copy_body(self) -> dict:
+        """A copy of the task's object (its shapes), static, blue-checkered, waiting far above."""
+        import yaml
+
+        import d2f.sim
+
+        scene = yaml.safe_load(Path(d2f.sim.scene_path(self.scene)).read_text())
+        src = next(b for b in scene.get("bodies", []) if b.get("name") == self.spec.object)
+        return {"name": "dream_copy", "static": True, "shapes": copy.deepcopy(src["shapes"]),
+                "material": {"pattern": "checker", "color": [0.15, 0.3, 0.85], "color2": [0.9, 0.9, 0.95],
+                             "texture_scale": 0.01} if self.failure == "morph" else copy.deepcopy(src.get("material", {})),
+                "pose": {"xyz": (_AWAY + [0.5, 0.0, 0.0]).tolist()}}
 
     # --- scripts: per frame, the hand's pinch pose and the object's state -------------------------
     def _script_rigid(self, world):
@@ -255,6 +285,31 @@ class SimDreamer:
 
         return frame, t_grasp
 
+    # --- the failures (issue 13) ---------------------------------------------------------------------
+    def _failing(self, world, cam, t: int, obj, T0_obj):
+        """The camera to render frame ``t`` with, the world changed as the failure wants (from the
+        video's middle on)."""
+        if self.failure is None or t < self.frames // 2:
+            return cam
+        s = (t - self.frames // 2 + 1) / max(1, self.frames - self.frames // 2)
+        if self.failure == "morph":
+            world.set_visible(self.spec.object, False)
+            world.set_body_pose("dream_copy", obj)
+        elif self.failure == "hallucinate":
+            P = T0_obj.copy()
+            P[:3, 3] += [-0.10, 0.20, 0.0]  # another spot on the table, away from where the object goes
+            world.set_body_pose("dream_copy", P)
+        elif self.failure == "camera":
+            import d2f.sim
+
+            a = np.radians(6.0) * s
+            pan = np.array([[np.cos(a), 0.0, np.sin(a), 0.0], [0.0, 1.0, 0.0, 0.0], [-np.sin(a), 0.0, np.cos(a), 0.0],
+                            [0.0, 0.0, 0.0, 1.0]])
+            pan[:3, 3] = [0.05 * s, 0.0, 0.0]
+            return d2f.sim.Camera(width=cam.width, height=cam.height, K=np.asarray(cam.K),
+                                  T_robot_cam=np.asarray(cam.T_robot_cam) @ pan, name=cam.name)
+        return cam
+
     # --- the video --------------------------------------------------------------------------------
     def generate(self, instruction: str, rgb0: np.ndarray | None = None, goal: np.ndarray | None = None) -> Video:
         from d2f.sim.oracle import role
@@ -275,6 +330,7 @@ class SimDreamer:
             script, t_grasp = self._script_articulated(world)
             q_art = np.asarray(world.joint_positions(spec.object)).copy()
             j = list(world.joint_names(spec.object)).index(spec.joint)
+        T0_obj = np.asarray(world.body_pose(spec.object)) if spec.kind == "rigid" else None
         for t in range(self.frames):
             H, obj, _holding = script(t)
             world.set_body_pose("hand", _pose(np.eye(3), _AWAY) if t == 0 else H)
@@ -285,13 +341,13 @@ class SimDreamer:
             elif obj is not None:
                 q_art[j] = obj
                 world.set_joint_positions(spec.object, q_art)
-            view = world.render(cam)
+            view = world.render(self._failing(world, cam, t, obj, T0_obj))
             frames.append(view.rgb.copy())
             depths.append(view.depth.copy())
             if obj is None:  # the part moves on by itself until the next frame
                 world.step(steps_per_frame)
         frames = np.stack(frames)
-        prov = {"generator": "sim", "scene": str(self.scene), "seed": self.seed, "task": spec.name,
+        prov = {"generator": "sim", "scene": str(self.scene), "seed": self.seed, "task": spec.name, "failure": self.failure,
                 "frames": self.frames, "fps": self.fps, "camera": self.camera, "grasp_fraction": t_grasp,
                 "hand": "scripted skin-coloured compound body moved kinematically; the robot hidden",
                 "thumb": "the hand's pinch point (robot frame); NaN in frame 0, before the hand enters"}

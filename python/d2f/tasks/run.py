@@ -59,6 +59,8 @@ class RunOptions:
     depth: str = "auto"
     hand: bool = True
     scene: str | None = None
+    force: bool = False           # plan even from a flow its health check calls unusable
+    dream_failure: str | None = None  # the sim dreamer's video goes wrong on purpose (issue 13): morph | hallucinate | camera
 
 
 GRASP_CLEARANCE = 0.008  # [m] each side: d2f::cloud::GraspOptions::clearance, in the candidates' widths
@@ -165,7 +167,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             if opts.generator == "sim":
                 depth_kind = "metric" if opts.oracle else ("none" if opts.depth == "rigid" else "relative")
                 gen = SimDreamer(spec, seed, frames=opts.frames, fps=opts.fps, camera=opts.camera, scene=scene,
-                                 oracle=oracle, depth=depth_kind, report_thumb=opts.oracle)
+                                 oracle=oracle, depth=depth_kind, report_thumb=opts.oracle, failure=opts.dream_failure)
             else:
                 gen = FileGenerator(opts.video)
             video = gen.generate(prompt, obs.rgb)
@@ -176,6 +178,13 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         with stage("flow"):
             flow, mask, oracle_masks = _flow(obs, video, spec, oracle, opts, S, warn)
         artefact("flow.npz", flow.save)
+        health = flow.provenance.get("health")
+        if health is not None:
+            S.provenance["flow_health"] = health
+            artefact("flow.health.json", lambda p: p.write_text(__import__("json").dumps(health, indent=2)))
+            if not health["usable"] and not opts.force:
+                why = "; ".join(f"{k}: {c['reason']}" for k, c in health["checks"].items() if c["severity"] == "reject")
+                raise _Failure("flow", f"the flow is unusable ({why}); --force plans from it anyway")
         if not flow.visible[0].any():
             raise _Failure("flow", "the flow has no point visible at frame 0: nothing to attach to the gripper")
         if flow.visible[1:].sum() == 0:

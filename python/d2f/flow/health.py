@@ -1,0 +1,299 @@
+"""Flow health (issue 13): is a video's 3D object flow fit to plan from? A verdict before execution.
+
+The paper's failure analysis (Sec. IV, "failure breakdown") finds most real-robot failures upstream of
+planning: the video morphs the object, hallucinates a second one, the camera moves, or tracking drops
+out — and the robot then executes garbage. :func:`assess` looks at the video and the tracks for each of
+these and returns a :class:`HealthReport` (``usable`` and one check per cause, each ``ok`` / ``warn``
+/ ``reject`` with its value, threshold, the frames concerned and a reason):
+
+- ``camera_motion`` — background features (outside the object's dilated frame-0 mask) tracked through
+  the video; the median displacement of the RANSAC-homography inliers from frame 0, relative to the
+  image diagonal (the camera of a manipulation video should stand still).
+- ``morphing`` — the object's own tracks stop moving like one body, or their appearance changes: a
+  windowed (5-frame) RANSAC affine fit of the visible object tracks, its median residual relative to
+  the object's size; a step rotation above 45° between frames (NovaPlan's switch rule); the median
+  colour change (CIELAB ΔE) at the tracked points against their frame-0 colour. The geometric tests
+  are relaxed for objects declared ``deformable``.
+- ``hallucination`` — a new, object-sized, still region away from the object (its frame-0 mask and its
+  tracks' current hull, dilated by its size, and whatever new is attached to them: the hand holding
+  it) that differs from I0, *appeared* (most of it unlike I0
+  from one frame to the next: a hand or a carried object arrives by moving, a hallucinated one
+  materialises) and persists (after Physics-IQ's motion masks: frame differences thresholded,
+  opened and closed).
+- ``track_survival`` — the share of the queried points still visible at the last frame, and the
+  longest run of frames with fewer than 6 visible (NovaPlan: under 6 points the object flow is
+  unreliable).
+- ``motion`` — the object moves at all: some track moves ≥ 1 px per frame on average.
+
+Everything runs at a reduced resolution (long side ``work_px``) for speed.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+__all__ = ["HealthCheck", "HealthReport", "assess", "THRESHOLDS"]
+
+# value thresholds (warn, reject); see the module doc for each value's meaning
+THRESHOLDS = {
+    "camera_motion": (0.006, 0.02),       # median background displacement / image diagonal
+    "morphing_residual": (0.04, 0.10),     # windowed affine residual / object size
+    "morphing_colour": (15.0, 25.0),       # median CIELAB ΔE of the tracked points from frame 0
+    "morphing_step_deg": (30.0, 45.0),     # rotation between consecutive frames (NovaPlan: 45°)
+    "hallucination_area": (0.3, 0.5),      # a new still region's area / the object's area
+    "survival_end": (0.3, 0.05),           # visible share at the last frame (warn below, reject below)
+    "survival_run": (0.25, 0.5),           # longest run with < 6 visible points / frames
+    "motion_px": (1.0, 1.0),               # the largest mean motion of a track [px/frame] (below: reject)
+}
+MIN_POINTS = 6
+HALLUCINATION_PERSIST = 4  # frames
+
+
+@dataclass
+class HealthCheck:
+    severity: str            # "ok" | "warn" | "reject"
+    value: float | None
+    threshold: float | list | None
+    frames: list = field(default_factory=list)
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"severity": self.severity, "value": None if self.value is None else round(float(self.value), 5),
+                "threshold": self.threshold, "frames": [int(f) for f in self.frames], "reason": self.reason}
+
+
+@dataclass
+class HealthReport:
+    checks: dict[str, HealthCheck]
+
+    @property
+    def usable(self) -> bool:
+        return all(c.severity != "reject" for c in self.checks.values())
+
+    def reasons(self) -> list[str]:
+        return [f"{k}: {c.reason}" for k, c in self.checks.items() if c.severity == "reject"]
+
+    def to_dict(self) -> dict:
+        return {"usable": self.usable, "checks": {k: c.to_dict() for k, c in self.checks.items()}}
+
+    def save(self, path: str | Path) -> None:
+        from d2f._atomic import write_text_atomic
+
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=2))
+
+
+def _grade(value: float, warn: float, reject: float, *, higher_is_worse: bool = True) -> str:
+    if higher_is_worse:
+        return "reject" if value >= reject else "warn" if value >= warn else "ok"
+    return "reject" if value < reject else "warn" if value < warn else "ok"
+
+
+def _runs(flags: np.ndarray) -> list[int]:
+    """Frames of the longest run of True."""
+    best, cur = [], []
+    for t, f in enumerate(flags):
+        cur = cur + [t] if f else []
+        if len(cur) > len(best):
+            best = cur
+    return best
+
+
+def assess(frames: np.ndarray, tracks: np.ndarray, visible: np.ndarray, mask0: np.ndarray, *,
+           deformable: bool = False, work_px: int = 640) -> HealthReport:
+    """The health of a flow from its video ``frames`` (T, H, W, 3) uint8 RGB, the 2D ``tracks``
+    (T, n, 2) [px] and ``visible`` (T, n) of the object's queried points, and the object's frame-0
+    ``mask0`` (H, W). ValueError for inconsistent shapes or fewer than 2 frames."""
+    frames = np.asarray(frames)
+    T = frames.shape[0]
+    if frames.ndim != 4 or frames.shape[-1] != 3 or T < 2:
+        raise ValueError(f"expected frames (T >= 2, H, W, 3), got {frames.shape}")
+    tracks, visible = np.asarray(tracks, dtype=np.float64), np.asarray(visible, bool)
+    if tracks.shape[:2] != visible.shape or tracks.shape[0] != T or tracks.shape[-1] != 2:
+        raise ValueError(f"expected tracks (T, n, 2) and visible (T, n) for {T} frames, got {tracks.shape} and {visible.shape}")
+    H, W = frames.shape[1:3]
+    mask0 = np.asarray(mask0, bool)
+    if mask0.shape != (H, W):
+        raise ValueError(f"expected the frame-0 mask of the frames' size {H}x{W}, got {mask0.shape}")
+    f = min(1.0, work_px / max(H, W))
+    small = np.stack([cv2.resize(x, (max(1, round(W * f)), max(1, round(H * f))), interpolation=cv2.INTER_AREA) for x in frames]) \
+        if f < 1.0 else frames
+    m0 = cv2.resize(mask0.astype(np.uint8), (small.shape[2], small.shape[1]), interpolation=cv2.INTER_NEAREST).astype(bool) \
+        if f < 1.0 else mask0
+    tr = tracks * f
+    diag = float(np.hypot(small.shape[1], small.shape[2]))
+    area = max(float(m0.sum()), 1.0)
+    size = float(np.sqrt(area))
+    checks = {"camera_motion": _camera_motion(small, m0, size, diag),
+              "morphing": _morphing(small, tr, visible, size, deformable),
+              "hallucination": _hallucination(small, tr, visible, m0, size, area),
+              "track_survival": _survival(visible),
+              "motion": _motion(tracks, visible)}
+    return HealthReport(checks)
+
+
+def _camera_motion(small, m0, size, diag) -> HealthCheck:
+    gray = [cv2.cvtColor(x, cv2.COLOR_RGB2GRAY) for x in small]
+    keep = ~cv2.dilate(m0.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(size / 3))).astype(bool)
+    pts = cv2.goodFeaturesToTrack(gray[0], maxCorners=300, qualityLevel=0.01, minDistance=8, mask=keep.astype(np.uint8) * 255)
+    warn, reject = THRESHOLDS["camera_motion"]
+    if pts is None or len(pts) < 8:
+        return HealthCheck("ok", 0.0, [warn, reject], [], "too little background texture to measure camera motion; assumed still")
+    p0 = pts.reshape(-1, 2).astype(np.float32)
+    cur, alive = p0.copy(), np.ones(len(p0), bool)
+    drift = np.zeros(len(gray))
+    lk = dict(winSize=(21, 21), maxLevel=3, criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01))
+    for t in range(1, len(gray)):
+        nxt, st, _ = cv2.calcOpticalFlowPyrLK(gray[t - 1], gray[t], cur, None, **lk)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(gray[t], gray[t - 1], nxt, None, **lk)
+        ok = (st.ravel() == 1) & (st2.ravel() == 1) & (np.linalg.norm(back - cur, axis=1) < 1.0)
+        alive &= ok
+        cur = nxt
+        if alive.sum() < 8:
+            drift[t] = drift[t - 1]
+            continue
+        Hm, inl = cv2.findHomography(p0[alive], cur[alive], cv2.RANSAC, 2.0)
+        if Hm is None:
+            drift[t] = drift[t - 1]
+            continue
+        inl = inl.ravel().astype(bool)
+        drift[t] = float(np.median(np.linalg.norm(cur[alive][inl] - p0[alive][inl], axis=1)))
+    value = float(drift.max() / diag)
+    sev = _grade(value, warn, reject)
+    frames = [int(t) for t in np.nonzero(drift / diag >= (reject if sev == "reject" else warn))[0]] if sev != "ok" else []
+    return HealthCheck(sev, value, [warn, reject], frames,
+                       "the background moves: the camera is not still" if sev != "ok" else "the background stands still")
+
+
+def _lab(img):
+    return cv2.cvtColor(img, cv2.COLOR_RGB2LAB).astype(np.float32) * np.array([100 / 255, 1, 1], np.float32) - [0, 128, 128]
+
+
+def _morphing(small, tr, visible, size, deformable) -> HealthCheck:
+    T, n = visible.shape
+    rw, rr = THRESHOLDS["morphing_residual"]
+    cw, cr = THRESHOLDS["morphing_colour"]
+    sw, sr = THRESHOLDS["morphing_step_deg"]
+    resid, step, colour = np.zeros(T), np.zeros(T), np.zeros(T)
+    h, w = small.shape[1:3]
+
+    def sample(img, uv):
+        u = np.clip(np.round(uv[:, 0]).astype(int), 0, w - 1)
+        v = np.clip(np.round(uv[:, 1]).astype(int), 0, h - 1)
+        return img[v, u]
+
+    lab = [cv2.GaussianBlur(_lab(x), (5, 5), 0) for x in small]
+    c0 = sample(lab[0], tr[0])
+    for t in range(1, T):
+        vis = visible[t] & visible[0]
+        if vis.sum() >= MIN_POINTS:
+            colour[t] = float(np.median(np.linalg.norm(sample(lab[t], tr[t][vis]) - c0[vis], axis=1)))
+        k = max(0, t - 5)
+        both = visible[t] & visible[k]
+        if both.sum() >= MIN_POINTS:
+            A, inl = cv2.estimateAffinePartial2D(tr[k][both].astype(np.float32), tr[t][both].astype(np.float32),
+                                                 method=cv2.RANSAC, ransacReprojThreshold=3.0)
+            if A is not None:
+                pred = tr[k][both] @ A[:, :2].T + A[:, 2]
+                resid[t] = float(np.median(np.linalg.norm(pred - tr[t][both], axis=1))) / size
+        prev = visible[t] & visible[t - 1]
+        if prev.sum() >= MIN_POINTS:
+            A, _ = cv2.estimateAffinePartial2D(tr[t - 1][prev].astype(np.float32), tr[t][prev].astype(np.float32),
+                                               method=cv2.RANSAC, ransacReprojThreshold=3.0)
+            if A is not None:
+                step[t] = abs(float(np.degrees(np.arctan2(A[1, 0], A[0, 0]))))
+    sev_c = _grade(colour.max(), cw, cr)
+    sev_g = "ok" if deformable else max(_grade(resid.max(), rw, rr), _grade(step.max(), sw, sr),
+                                        key=["ok", "warn", "reject"].index)
+    sev = max(sev_c, sev_g, key=["ok", "warn", "reject"].index)
+    why = []
+    if sev_c != "ok":
+        why.append(f"the tracked points change colour (median ΔE {colour.max():.1f} from frame 0)")
+    if sev_g != "ok":
+        why.append(f"the object's tracks stop moving as one body (residual {100 * resid.max():.1f} % of its size, "
+                   f"step rotation {step.max():.0f}°)")
+    bad = (colour >= (cr if sev_c == "reject" else cw)) | (~np.asarray(deformable, bool) & (resid >= rw))
+    return HealthCheck(sev, float(max(colour.max() / cr, 0.0 if deformable else resid.max() / rr)),
+                       {"colour_dE": [cw, cr], "residual": [rw, rr], "step_deg": [sw, sr]},
+                       [int(t) for t in np.nonzero(bad)[0]] if sev != "ok" else [],
+                       "; ".join(why) or ("the object keeps its appearance" + ("" if deformable else " and moves as one body")))
+
+
+def _hallucination(small, tr, visible, m0, size, area) -> HealthCheck:
+    """New still regions away from the object that *appear* — most of their pixels unlike I0 in one
+    frame while almost none were the frame before (a hand or a carried object arrives by moving in;
+    a hallucinated object materialises) — and persist."""
+    T = small.shape[0]
+    aw, ar = THRESHOLDS["hallucination_area"]
+    k = max(3, int(size))
+    near0 = cv2.dilate(m0.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=k).astype(bool)
+    ker = np.ones((5, 5), np.uint8)
+    f0 = small[0].astype(np.int16)
+    new = np.zeros((T,) + small.shape[1:3], bool)
+    for t in range(1, T):
+        d = (np.abs(small[t].astype(np.int16) - f0).max(axis=2) > 30).astype(np.uint8)
+        new[t] = cv2.morphologyEx(cv2.morphologyEx(d, cv2.MORPH_OPEN, ker), cv2.MORPH_CLOSE, ker).astype(bool)
+    best, frames, prev, persist = 0.0, [], None, 0
+    for t in range(1, T):
+        still = (np.abs(small[t].astype(np.int16) - small[max(0, t - 3)].astype(np.int16)).max(axis=2) <= 10)
+        m = new[t] & still
+        now = np.zeros(m.shape, bool)
+        vis = visible[t]
+        if vis.sum() >= 3:  # where the object's tracks are now
+            hull = cv2.convexHull(tr[t][vis].astype(np.float32)).astype(np.int32)
+            hm = np.zeros(m.shape, np.uint8)
+            cv2.fillConvexPoly(hm, hull, 1)
+            now = cv2.dilate(hm, np.ones((3, 3), np.uint8), iterations=k).astype(bool)
+        m &= ~(near0 | now)
+        # nor attached to where it is now: what is new and touches it (the hand holding it, its wrist)
+        # is not a second object
+        nn, nlab = cv2.connectedComponents(new[t].astype(np.uint8), connectivity=8)
+        touching = np.unique(nlab[now & new[t]])
+        m &= ~np.isin(nlab, touching[touching > 0])
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m.astype(np.uint8), connectivity=8)
+        big = []
+        for i in range(1, n):
+            if stats[i, cv2.CC_STAT_AREA] < aw * area:
+                continue
+            R = lab == i
+            cover = new[: t + 1, R].mean(axis=1)  # share of the region unlike I0, per frame
+            first = int(np.argmax(cover >= 0.5)) if (cover >= 0.5).any() else t
+            if first >= 1 and cover[first - 1] < 0.2:  # it appeared, rather than arrived
+                big.append(i)
+        region = np.isin(lab, big) if big else None
+        persist = persist + 1 if region is not None and (prev is None or (region & prev).sum() > 0.3 * region.sum()) else 0
+        prev = region
+        if region is not None and persist >= HALLUCINATION_PERSIST:
+            best = max(best, float(max(stats[i, cv2.CC_STAT_AREA] for i in big)) / area)
+            frames.append(t)
+    sev = _grade(best, aw, ar)
+    return HealthCheck(sev, best, [aw, ar], frames if sev != "ok" else [],
+                       f"a new object-sized region ({best:.2f}× the object's area) appears away from the object and stays"
+                       if sev != "ok" else "no new object appears")
+
+
+def _survival(visible) -> HealthCheck:
+    T, n = visible.shape
+    ew, er = THRESHOLDS["survival_end"]
+    rw, rr = THRESHOLDS["survival_run"]
+    end = float(visible[-1].mean()) if n else 0.0
+    run = _runs(visible.sum(axis=1) < MIN_POINTS)
+    share = len(run) / T
+    sev = max(_grade(end, ew, er, higher_is_worse=False), _grade(share, rw, rr), key=["ok", "warn", "reject"].index)
+    return HealthCheck(sev, end, {"end_share": [ew, er], "run_share_under_6": [rw, rr]}, run if sev != "ok" else [],
+                       f"{100 * end:.0f} % of the points visible at the end; {len(run)} frames with fewer than "
+                       f"{MIN_POINTS} visible")
+
+
+def _motion(tracks, visible) -> HealthCheck:
+    from d2f.flow.filter import mean_motion_px
+
+    thr = THRESHOLDS["motion_px"][1]
+    v = float(mean_motion_px(tracks, visible).max()) if tracks.shape[1] else 0.0
+    sev = "ok" if v >= thr else "reject"
+    return HealthCheck(sev, v, thr, [], f"the fastest track moves {v:.2f} px/frame on average" +
+                       ("" if sev == "ok" else ": the object does not move"))
