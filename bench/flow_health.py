@@ -1,0 +1,59 @@
+"""Benchmark of the flow health check (issue 13) on the real generated videos of the fixtures: per
+clip the verdict and each check's severity and value, with the time of tracking (Lucas–Kanade, the
+offline default) and of the check. The object's frame-0 mask is the convex hull of the hand
+annotation's query points (tests/data/real_videos), dilated by 15 px — a stand-in for the user's box;
+the queries are 400 points sampled in it. Reads ../shared/fixtures/real_videos; exits with a message
+when absent. Not a test: nothing is asserted."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import describe  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+VIDEOS = ROOT.parent / "shared" / "fixtures" / "real_videos"
+
+
+def main() -> int:
+    from d2f.flow import LucasKanade, read_video
+    from d2f.flow.health import assess
+
+    if not VIDEOS.is_dir():
+        print(f"no fixture videos at {VIDEOS}: nothing to measure")
+        return 0
+    print(f"# machine: {describe()}")
+    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | track [s] | health [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for ann_path in sorted((ROOT / "tests" / "data" / "real_videos").glob("*.json")):
+        ann = json.loads(ann_path.read_text())
+        frames, _ = read_video(VIDEOS / ann["video"])
+        q0 = np.array([p["query"] for p in ann["points"]], dtype=np.float32)
+        mask = np.zeros(frames.shape[1:3], np.uint8)
+        cv2.fillConvexPoly(mask, cv2.convexHull(q0).astype(np.int32), 1)
+        mask = cv2.dilate(mask, np.ones((31, 31), np.uint8)).astype(bool)
+        v, u = np.nonzero(mask)
+        pick = np.random.default_rng(0).choice(len(u), min(400, len(u)), replace=False)
+        queries = np.stack([u[pick], v[pick]], axis=1).astype(np.float64)
+        t = time.perf_counter()
+        tracks, vis = LucasKanade().track(frames, queries)
+        t_track = time.perf_counter() - t
+        t = time.perf_counter()
+        deformable = any(w in ann["clip"] for w in ("jacket", "pasta"))
+        r = assess(frames, tracks, vis, mask, deformable=deformable)
+        t_health = time.perf_counter() - t
+        cells = [f"{c.severity} ({c.value:.3g})" if c.value is not None else c.severity for c in r.checks.values()]
+        print(f"| {ann['clip']} | {len(frames)} | {'yes' if r.usable else 'no'} | " + " | ".join(cells) +
+              f" | {t_track:.2f} | {t_health:.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
