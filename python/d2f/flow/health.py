@@ -20,9 +20,10 @@ these and returns a :class:`HealthReport` (``usable`` and one check per cause, e
   from one frame to the next: a hand or a carried object arrives by moving, a hallucinated one
   materialises) and persists (after Physics-IQ's motion masks: frame differences thresholded,
   opened and closed).
-- ``track_survival`` — the share of the queried points still visible at the last frame, and the
-  longest run of frames with fewer than 6 visible (NovaPlan: under 6 points the object flow is
-  unreliable).
+- ``track_survival`` — the share of the queried points still visible at the last frame (a warning
+  only: the object may leave the view or end under the hand), and the longest run of frames with
+  fewer than 6 visible (NovaPlan: under 6 points the object flow is unreliable; half the video or
+  more rejects).
 - ``motion`` — the object moves at all: some track moves ≥ 1 px per frame on average.
 
 Everything runs at a reduced resolution (long side ``work_px``) for speed.
@@ -46,7 +47,8 @@ THRESHOLDS = {
     "morphing_colour": (15.0, 25.0),       # median CIELAB ΔE of the tracked points from frame 0
     "morphing_step_deg": (30.0, 45.0),     # rotation between consecutive frames (NovaPlan: 45°)
     "hallucination_area": (0.3, 0.5),      # a new still region's area / the object's area
-    "survival_end": (0.3, 0.05),           # visible share at the last frame (warn below, reject below)
+    "survival_end": (0.3, 0.0),            # visible share at the last frame (warn below; never rejects alone:
+    #                                        an object may leave the view or hide under the hand at the end)
     "survival_run": (0.25, 0.5),           # longest run with < 6 visible points / frames
     "motion_px": (1.0, 1.0),               # the largest mean motion of a track [px/frame] (below: reject)
 }
@@ -283,7 +285,8 @@ def _survival(visible) -> HealthCheck:
     end = float(visible[-1].mean()) if n else 0.0
     run = _runs(visible.sum(axis=1) < MIN_POINTS)
     share = len(run) / T
-    sev = max(_grade(end, ew, er, higher_is_worse=False), _grade(share, rw, rr), key=["ok", "warn", "reject"].index)
+    sev_end = "warn" if end < ew else "ok"
+    sev = max(sev_end, _grade(share, rw, rr), key=["ok", "warn", "reject"].index)
     return HealthCheck(sev, end, {"end_share": [ew, er], "run_share_under_6": [rw, rr]}, run if sev != "ok" else [],
                        f"{100 * end:.0f} % of the points visible at the end; {len(run)} frames with fewer than "
                        f"{MIN_POINTS} visible")
