@@ -7,8 +7,8 @@ Episodes start from the scene's random T pose (scene seed = ``seed`` + episode);
 privileged, for data only) and restarts early when the T leaves the platform. Particles are observed
 from the four rendered cameras, the T's flagged by the renderer's segmentation; their positions after
 the push are the privileged tracking: T particles moved by the T's simulator pose change, the rest
-static. All of it reads the simulator in the episode's oracle role ``"data"`` (`d2f.sim.oracle`, issue
-12): the one place outside the dreamer and the judge where the pipeline's code may.
+static. Its reads of the simulator go through `d2f.pusht.oracle` in the episode's oracle role
+``"data"`` (`d2f.sim.oracle`, issue 12): training labels, never the pipeline at run time.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from d2f.pusht.oracle import tblock_pose
 from d2f.pusht.particles import observe_particles
 from d2f.pusht.pushes import Push, sample_pushes
 from d2f.pusht.shape import TShape, pose2d
@@ -56,8 +57,7 @@ def collect_transitions(n: int, seed: int = 0, *, scene="push_t", pushes_per_epi
             world, k = d2f.sim.World.from_scene(scene, seed=seed + episode), 0
             sim = SimOracle(world)
             perception = Perception(shape, oracle=sim, role="data")
-        with sim.role("data"):
-            step = _transition(world, sim, perception, shape, rng, particles)
+        step = _transition(world, sim, perception, shape, rng, particles)
         k += 1
         if step is None:
             k = pushes_per_episode  # restart: the T left the board or the push did not run
@@ -85,14 +85,14 @@ def collect_transitions(n: int, seed: int = 0, *, scene="push_t", pushes_per_epi
 
 
 def _transition(world, sim, perception, shape: TShape, rng, particles: bool):
-    """One random push in ``world`` (inside the ``"data"`` role): (pose before, pose after, push,
+    """One random push in ``world`` (the T's poses read in the ``"data"`` role): (pose before, pose after, push,
     particles before, T before, T after), or None when the push did not run or the T left the board."""
-    T0 = sim.body_pose("tblock")
+    T0 = tblock_pose(sim, "data")
     p0 = pose2d(T0)
     push = sample_pushes(shape, p0, 1, seed=int(rng.integers(2 ** 31)))[0]
     obs = observe_particles(world, shape, seed=int(rng.integers(2 ** 31)), perception=perception) if particles else None
     res = Push.from_array(push).execute(world)
-    T1 = sim.body_pose("tblock")
+    T1 = tblock_pose(sim, "data")
     p1 = pose2d(T1)
     if str(res.status) != "ActionStatus.completed" or not _on_platform(shape, p1):
         return None

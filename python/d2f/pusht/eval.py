@@ -115,7 +115,9 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
     ``steps``: per push its parameters, predicted cost [m], t*, subgoal frame, the planner's estimate
     of the T after it and the T's true pose (the judge's diagnostic)."""
     import d2f.sim
+    from d2f.pusht.judge import verdict
     from d2f.pusht.observe import estimate_pose
+    from d2f.pusht.oracle import oracle_at_goal, tblock_pose
     from d2f.pusht.perception import Perception
     from d2f.sim.oracle import SimOracle
 
@@ -132,8 +134,7 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
 
     def pose_now() -> np.ndarray:  # the T's pose as the planner knows it
         if observation == "sim-state":
-            with sim.role("oracle"):
-                return sim.body_pose("tblock")
+            return tblock_pose(sim, "oracle")
         return pose_from_2d(estimate_pose(perception.t_points(world), shape))
 
     T0 = pose_now()
@@ -164,10 +165,7 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         tracker = PushTracker(world, perception=perception)
 
     def done() -> bool:
-        if oracle:
-            with sim.role("oracle"):
-                return bool(sim.success().success)
-        return shape.at_goal(estimate)
+        return oracle_at_goal(sim) if oracle else shape.at_goal(estimate)
 
     if on_push is not None:
         on_push(world, None)
@@ -208,8 +206,7 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         steps.append(_record(step, estimate, sim))
         if on_push is not None:
             on_push(world, steps[-1])
-    with sim.role("judge"):
-        res = sim.success()
+    res = verdict(sim)
     est_err = shape.goal_error(estimate)
     return {"initial_state": initial_state, "seed": seed, "success": bool(res.success), "pushes": pushes,
             "position_error": float(res.value), "angle_error": float(res.value2), "stop": stop,
@@ -221,8 +218,9 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
 
 
 def _record(step, estimate, sim) -> dict:
-    with sim.role("judge"):  # the true pose: a diagnostic for the record, never read back by the planner
-        true = pose2d(sim.body_pose("tblock"))
+    from d2f.pusht.judge import true_pose2d
+
+    true = true_pose2d(sim)  # the judge's diagnostic for the record, never read back by the planner
     return {"push": [round(float(v), 5) for v in step.push.as_array()], "cost": round(step.cost, 5),
             "t_star": step.t_star, "subgoal": step.subgoal,
             "pose_estimate": None if estimate is None else [round(float(v), 5) for v in estimate],

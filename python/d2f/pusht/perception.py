@@ -3,10 +3,8 @@
 
 A `Perception` answers the pipeline's questions — which fused points, which pixels are the T, the
 scene's particles — from the cameras alone: the T is segmented by geometry (`d2f.pusht.segment`). Under
-``--oracle`` it is handed the episode's `d2f.sim.oracle.SimOracle` and answers from the renderer's
-segmentation instead (the named upper bound); data collection does the same in the oracle's
-``"data"`` role (paper appendix "Particle Dynamics Model": "using all objects' poses from the
-simulator"). Nothing else of the simulator is read here.
+``--oracle``, and for training data, it is handed the episode's `d2f.sim.oracle.SimOracle` and defers
+to `d2f.pusht.oracle.SegmentedT` (the named upper bound); it reads nothing of the simulator itself.
 """
 
 from __future__ import annotations
@@ -32,20 +30,19 @@ class Perception:
 
     def __init__(self, shape: TShape, *, oracle=None, role: str = "oracle", body: str = "tblock",
                  segmenter: TSegmenter | None = None):
-        self.shape, self.sim, self.role, self.body = shape, oracle, role, body
+        from d2f.pusht.oracle import SegmentedT
+
+        self.shape, self.body = shape, body
+        self.truth = None if oracle is None else SegmentedT(oracle, role, body)
         self.segmenter = segmenter or TSegmenter(shape)
 
     @property
     def oracle(self) -> bool:
-        return self.sim is not None
+        return self.truth is not None
 
     @property
     def segmentation(self) -> str:
         return segmentation_name(self.oracle)
-
-    def _ids(self) -> list[int]:
-        with self.sim.role(self.role):
-            return self.sim.ids(self.body)
 
     def fused(self, world, stride: int = 2, cameras=None) -> dict:
         """The cameras' (default: all the scene's) fused cloud (`d2f.sim.fused_point_cloud`): ``points``
@@ -53,10 +50,7 @@ class Perception:
         from d2f.sim import fused_point_cloud
 
         if self.oracle:
-            with self.sim.role(self.role):
-                fused = fused_point_cloud(world, cameras, stride=stride, segmentation=True)
-                fused["t"] = np.isin(fused.pop("seg"), self._ids())
-            return fused
+            return self.truth.fused(world, cameras, stride)
         fused = fused_point_cloud(world, cameras, stride=stride)
         fused["t"] = self.segmenter.points(fused["points"])
         return fused
@@ -65,8 +59,7 @@ class Perception:
         """(H, W) bool: the T's pixels in a rendered ``view`` (its depth; the seg under the oracle) of
         ``camera``."""
         if self.oracle:
-            with self.sim.role(self.role):
-                return np.isin(np.asarray(view.seg), self._ids())
+            return self.truth.mask(view)
         return self.segmenter.mask(view.depth, camera)
 
     def t_points(self, world, *, stride: int = 2, voxel: float = 0.003) -> np.ndarray:

@@ -4,10 +4,9 @@ plan → execute → judge, with every artefact written and a summary whose fail
 The perception boundary (issue 12): the pipeline reads only the `d2f.observation.Observation` of
 the task camera (I0, D0, the calibrated camera, joints, gripper) — `d2f.sim.robot.observe` — and the
 video. The simulator's truth (`d2f.sim.oracle.SimOracle`) goes only to the dreamer (the stand-in for
-a video model), to the judge (success after execution), and to the user's one click (the object's
-visible centre, standing in for a person's click; named so in the summary). ``RunOptions.oracle``
-keeps the older shortcuts — segmentation masks and part labels, the dreamer's metric depth and
-pinch point — as a named upper bound.
+a video model, `d2f.tasks.dreamer`), to the judge (`d2f.tasks.judge`), and to the user's one click
+(the object's visible centre, standing in for a person's click; named so in the summary).
+``RunOptions.oracle`` keeps the older shortcuts as a named upper bound (`d2f.tasks.oracle`).
 
 Stages (paper Sec. III): the object from the click grown over D0 (`d2f.flow.localize.DepthRegion`);
 the dream (``sim`` dreamer or a file); the flow in rigid mode (PnP against D0 per part, the parts by
@@ -28,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_flow, plan_longest, rigid_inliers
-from d2f.tasks.specs import TaskSpec, handle_position, task_spec
+from d2f.tasks.judge import Judge
+from d2f.tasks.specs import TaskSpec, task_spec
 
 __all__ = ["RunOptions", "grasp_window", "hand_contact_frame", "plan_flow", "run_task"]
 
@@ -84,11 +84,9 @@ def _perception(opts: RunOptions, click=None):
     from d2f.pipeline.summary import Perception
 
     if opts.oracle:
-        return Perception(oracle=True, localizer="oracle: the simulator's segmentation of I0",
-                          depth="oracle: the dreamer's exact metric depth video",
-                          hand="oracle: the dreamer's scripted pinch point",
-                          grasp_cloud="oracle: D0 inside the segmentation of the object (its movable link)",
-                          obstacles="oracle: D0 of the other segmented bodies; the table at its true height")
+        from d2f.tasks.oracle import ORACLE_PERCEPTION
+
+        return Perception(**ORACLE_PERCEPTION)
     return Perception(oracle=False, localizer="depth-region: the click grown over D0 above the RANSAC table plane",
                       depth="rigid: PnP of the 2D tracks against D0, per part (movable-part filter)" if opts.depth == "rigid"
                       else "video: the dream's relative depth video, scale-and-shift aligned to D0 (rigid PnP for a video without one)",
@@ -156,7 +154,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         S.warnings.append(msg)
         print(f"d2f: warning: {msg}", file=sys.stderr)
 
-    judge = _Judge(oracle, spec, scene)
+    judge = Judge(oracle, spec, scene)
     try:
         # --- observe: I0, D0 without the robot in view (paper Sec. III-B), calibrated to the base
         prompt = prompt_for(spec.name)
@@ -300,31 +298,17 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
 
 # --- stages ------------------------------------------------------------------------------------------
 def _flow(obs, video, spec: TaskSpec, oracle, opts: RunOptions, S, warn):
-    """The flow, the object's mask on I0, and (``--oracle``) the segmentation's masks."""
-    from d2f.flow import GivenMask
+    """The flow, the object's mask on I0, and (``--oracle``: `d2f.tasks.oracle.oracle_flow`) the
+    oracle's masks for the grasp stage."""
     from d2f.pipeline.flow import LocalizerSpec, make_localizer, perceive_flow
 
-    articulated = spec.kind == "articulated"
     if opts.oracle:
-        with oracle.role("oracle"):
-            view = oracle.render()
-            mask = oracle.mask(spec.object, view=view)
-            moving = oracle.mask(spec.object, link=spec.joint, view=view) if articulated else None
-            others = (np.asarray(view.seg) > 0) & ~mask & ~oracle.mask("table", view=view)
-        if not mask.any():
-            raise _Failure("flow", f"the {spec.object} is not in the camera's view")
-        dv = getattr(video, "depth", None)
-        flow = perceive_flow(obs, video, GivenMask(mask), num_points=opts.num_points,
-                             depth="metric-video" if dv is not None else "rigid",
-                             parts=None if (dv is not None or not articulated) else moving.astype(np.int32),
-                             hand=False, movable_only=articulated, warn=warn)
-        if video.thumb is not None:  # the dreamer's pinch point, world frame → the robot base
-            th = np.asarray(video.thumb, dtype=np.float64)
-            with oracle.role("oracle"):
-                T_base = np.asarray(oracle.world.robot_base_pose)
-            flow.thumb = (th - T_base[:3, 3]) @ T_base[:3, :3]
-        flow.provenance["mask"] = "oracle: the simulator's segmentation of I0"
-        return flow, mask, {"grasp": moving if articulated else mask, "obstacles": others}
+        from d2f.tasks.oracle import oracle_flow
+
+        try:
+            return oracle_flow(obs, video, spec, oracle, num_points=opts.num_points, warn=warn)
+        except ValueError as e:
+            raise _Failure("flow", str(e)) from None
     try:
         click = oracle.click(spec.object)
     except ValueError as e:
@@ -429,55 +413,3 @@ def _retreat(driver, robot, world) -> int:
         q_now = np.asarray(world.robot_q)
         driver.move_joints(np.clip(q_now + [0.0, -0.35, 0.0, 0.0, 0.0, 0.0, 0.0], robot.lower, robot.upper))
     return int(sum(done))
-
-
-class _Judge:
-    """The judge's side of a run: success after execution, and the diagnostics only the simulator knows
-    (how far the grasped thing slipped in the hand). Reads the oracle in its role; decides nothing
-    for the pipeline."""
-
-    def __init__(self, oracle, spec: TaskSpec, scene):
-        import d2f.sim
-
-        self.oracle, self.spec = oracle, spec
-        self.handle = None if spec.kind == "rigid" else handle_position(spec, d2f.sim.scene_path(scene))
-        self.ref = None
-
-    def _held_point(self, tcp_world: np.ndarray) -> np.ndarray:
-        """The grasped thing (the body's origin; the part's handle) in the TCP frame."""
-        o, spec = self.oracle, self.spec
-        with o.role("judge"):
-            if spec.kind == "rigid":
-                p = o.body_pose(spec.object)[:, 3]
-            else:
-                p = o.link_pose(spec.object, spec.joint) @ np.r_[self.handle, 1.0]
-        return np.linalg.solve(tcp_world, p)[:3]
-
-    def grasped(self, tcp_world: np.ndarray) -> None:
-        self.ref = self._held_point(tcp_world)
-
-    def held(self, tcp_world: np.ndarray, execution: dict) -> None:
-        if self.ref is not None:
-            slip = float(np.linalg.norm(self._held_point(tcp_world) - self.ref))
-            execution["slip_m"] = round(slip, 4)
-            if slip > 0.03:
-                execution["lost_grasp"] = True
-
-    def verdict(self, S) -> None:
-        with self.oracle.role("judge"):
-            result = self.oracle.success()
-        S.success = bool(result.success)
-        S.metric, S.metric_name = _metric(self.spec, result)
-        S.judge = result.message
-        if not result.success and S.reason is None:
-            S.stage = "execute"
-            S.reason = ("lost the grasp while following the flow; " if (S.execution or {}).get("lost_grasp")
-                        else "") + f"task not achieved: {result.message}"
-
-
-def _metric(spec: TaskSpec, result) -> tuple[float, str]:
-    if spec.name == "open_oven":
-        return round(float(np.degrees(result.value)), 2), "door angle [deg]"
-    if spec.name == "open_drawer":
-        return round(100.0 * float(result.value), 2), "drawer opening [% of travel]"
-    return round(100.0 * float(result.value), 2), "bread to bowl axis [cm]"
