@@ -15,7 +15,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from d2f.flow.track import _bar
+from d2f.flow.track import chain_tracks
 
 _PRESETS = {"ultrafast": cv2.DISOPTICAL_FLOW_PRESET_ULTRAFAST, "fast": cv2.DISOPTICAL_FLOW_PRESET_FAST,
             "medium": cv2.DISOPTICAL_FLOW_PRESET_MEDIUM}
@@ -70,13 +70,7 @@ class ChainedDIS:
             raise ValueError(f"expected frames as T×H×W×3 uint8 RGB, got shape {frames.shape} and dtype {frames.dtype}")
         T, H, W = frames.shape[:3]
         q = np.asarray(queries, dtype=np.float64).reshape(-1, 2)
-        n = len(q)
-        tracks = np.full((T, n, 2), np.nan)
-        visible = np.zeros((T, n), bool)
-        tracks[0] = q
-        visible[0] = True
         alive = np.all(np.isfinite(q), axis=1) & (q[:, 0] >= 0) & (q[:, 0] <= W - 1) & (q[:, 1] >= 0) & (q[:, 1] <= H - 1)
-        visible[0] &= alive
         s = self._scale(H, W)
         size = (max(1, round(W * s)), max(1, round(H * s)))
         sx, sy = size[0] / W, size[1] / H  # exact per-axis factors after rounding
@@ -87,26 +81,12 @@ class ChainedDIS:
             return g if size == (W, H) else cv2.resize(g, size, interpolation=cv2.INTER_AREA)
 
         scale = np.array([sx, sy])
-        prev = gray(frames[0])
-        bar = _bar(T - 1, "track (chained DIS)", progress)
-        for t in range(1, T):
-            cur = gray(frames[t])
-            idx = np.nonzero(alive)[0]
-            if idx.size:
-                fwd = dis.calc(prev, cur, None)
-                bwd = dis.calc(cur, prev, None)
-                p0 = tracks[t - 1, idx]
-                p1 = p0 + bilinear(fwd, p0 * scale) / scale
-                pb = p1 + bilinear(bwd, p1 * scale) / scale
-                fb = np.linalg.norm(pb - p0, axis=1)
-                ok = np.all(np.isfinite(p1), axis=1) & (fb <= self.fb_threshold)
-                ok &= (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
-                tracks[t, idx[ok]] = p1[ok]
-                visible[t, idx[ok]] = True
-                alive[idx[~ok]] = False
-            prev = cur
-            if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
-        return tracks, visible
+
+        def step(prev, cur, p0):
+            fwd = dis.calc(prev, cur, None)
+            bwd = dis.calc(cur, prev, None)
+            p1 = p0 + bilinear(fwd, p0 * scale) / scale
+            pb = p1 + bilinear(bwd, p1 * scale) / scale
+            return p1, np.linalg.norm(pb - p0, axis=1) <= self.fb_threshold
+
+        return chain_tracks(frames, q, gray, step, "track (chained DIS)", progress, alive0=alive)

@@ -57,41 +57,55 @@ class LucasKanade:
         return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
 
     def track(self, frames: np.ndarray, queries: np.ndarray, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        T, H, W = frames.shape[:3]
-        q = np.asarray(queries, dtype=np.float64).reshape(-1, 2)
-        n = len(q)
-        tracks = np.full((T, n, 2), np.nan)
-        visible = np.zeros((T, n), bool)
-        tracks[0] = q
-        visible[0] = True
-        alive = np.ones(n, bool)
         win = (self.win_size, self.win_size)
         flags = cv2.OPTFLOW_LK_GET_MIN_EIGENVALS
-        prev = self._gray(frames[0])
-        bar = _bar(T - 1, "track (LK)", progress)
-        for t in range(1, T):
-            cur = self._gray(frames[t])
-            idx = np.nonzero(alive)[0]
-            if idx.size:
-                p0 = tracks[t - 1, idx].astype(np.float32).reshape(-1, 1, 2)
-                p1, st1, err1 = cv2.calcOpticalFlowPyrLK(prev, cur, p0, None, winSize=win, maxLevel=self.max_level,
-                                                         criteria=self.criteria, flags=flags, minEigThreshold=self.min_eig)
-                pb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, p1, None, winSize=win, maxLevel=self.max_level,
-                                                      criteria=self.criteria, flags=flags, minEigThreshold=self.min_eig)
-                p1, pb = p1.reshape(-1, 2).astype(np.float64), pb.reshape(-1, 2).astype(np.float64)
-                fb = np.linalg.norm(pb - p0.reshape(-1, 2), axis=1)
-                ok = (st1.ravel() == 1) & (st2.ravel() == 1) & (fb <= self.fb_threshold) & np.all(np.isfinite(p1), axis=1)
-                ok &= (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
-                good = idx[ok]
-                tracks[t, good] = p1[ok]
-                visible[t, good] = True
-                alive[idx[~ok]] = False
-            prev = cur
-            if bar is not None:
-                bar.update(1)
+
+        def step(prev, cur, p0):
+            p0 = p0.astype(np.float32).reshape(-1, 1, 2)
+            p1, st1, _ = cv2.calcOpticalFlowPyrLK(prev, cur, p0, None, winSize=win, maxLevel=self.max_level,
+                                                  criteria=self.criteria, flags=flags, minEigThreshold=self.min_eig)
+            pb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, p1, None, winSize=win, maxLevel=self.max_level,
+                                                  criteria=self.criteria, flags=flags, minEigThreshold=self.min_eig)
+            p1, pb = p1.reshape(-1, 2).astype(np.float64), pb.reshape(-1, 2).astype(np.float64)
+            fb = np.linalg.norm(pb - p0.reshape(-1, 2), axis=1)
+            return p1, (st1.ravel() == 1) & (st2.ravel() == 1) & (fb <= self.fb_threshold)
+
+        return chain_tracks(frames, queries, self._gray, step, "track (LK)", progress)
+
+
+def chain_tracks(frames: np.ndarray, queries: np.ndarray, prepare, step, desc: str, progress: bool = False,
+                 alive0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Frame-to-frame tracking, the loop the chained trackers share: each frame ``prepare(rgb)``-ed once;
+    ``step(prev, cur, p0)`` moves the points still alive, (k×2) [px] in the previous frame, to the next
+    and says which it kept (k,) bool; a point not kept, non-finite or outside the image is lost and stays
+    lost. ``alive0`` (n,): the queries that start (default: all, visible at frame 0). Returns tracks
+    (T×n×2) [px, NaN where lost] and visible (T×n)."""
+    T, H, W = frames.shape[:3]
+    q = np.asarray(queries, dtype=np.float64).reshape(-1, 2)
+    n = len(q)
+    tracks = np.full((T, n, 2), np.nan)
+    visible = np.zeros((T, n), bool)
+    tracks[0] = q
+    alive = np.ones(n, bool) if alive0 is None else np.asarray(alive0, bool).copy()
+    visible[0] = alive
+    prev = prepare(frames[0])
+    bar = _bar(T - 1, desc, progress)
+    for t in range(1, T):
+        cur = prepare(frames[t])
+        idx = np.nonzero(alive)[0]
+        if idx.size:
+            p1, ok = step(prev, cur, tracks[t - 1, idx])
+            ok = ok & np.all(np.isfinite(p1), axis=1)
+            ok &= (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
+            tracks[t, idx[ok]] = p1[ok]
+            visible[t, idx[ok]] = True
+            alive[idx[~ok]] = False
+        prev = cur
         if bar is not None:
-            bar.close()
-        return tracks, visible
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return tracks, visible
 
 
 class CoTracker:
