@@ -142,17 +142,22 @@ def parse_pts(items) -> np.ndarray:
 
 
 # --- commands -----------------------------------------------------------------------------------------
+def _write_gridded(args, img, box, name: str, **grid) -> None:
+    """The box of ``img`` zoomed, with its pixel grid and the ``--mark`` points, written as ``name``."""
+    out, origin = crop_zoom(img, box, args.zoom)
+    draw_grid(out, origin, args.step, args.zoom, **grid)
+    for i, p in enumerate(parse_pts(args.mark or [])):
+        marker(out, p, origin, args.zoom, MARK_COLOR, i, "cross")
+    f = work_dir(args) / name
+    cv2.imwrite(str(f), out)
+    print(f)
+
+
 def cmd_grid(args) -> None:
     img = cached_frame(args, args.frame)
     H, W = img.shape[:2]
     box = tuple(args.box) if args.box else (0, 0, W, H)
-    out, origin = crop_zoom(img, box, args.zoom)
-    draw_grid(out, origin, args.step, args.zoom)
-    for i, p in enumerate(parse_pts(args.mark or [])):
-        marker(out, p, origin, args.zoom, MARK_COLOR, i, "cross")
-    f = work_dir(args) / f"grid_{args.frame:04d}_{box[0]}_{box[1]}_{box[2]}_{box[3]}.png"
-    cv2.imwrite(str(f), out)
-    print(f)
+    _write_gridded(args, img, box, f"grid_{args.frame:04d}_{box[0]}_{box[1]}_{box[2]}_{box[3]}.png")
 
 
 def cmd_crop(args) -> None:
@@ -160,13 +165,7 @@ def cmd_crop(args) -> None:
     u, v = args.center
     s = args.size
     box = (int(u - s // 2), int(v - s // 2), int(u + s // 2), int(v + s // 2))
-    out, origin = crop_zoom(img, box, args.zoom)
-    draw_grid(out, origin, args.step, args.zoom, minor=args.minor)
-    for i, p in enumerate(parse_pts(args.mark or [])):
-        marker(out, p, origin, args.zoom, MARK_COLOR, i, "cross")
-    f = work_dir(args) / f"crop_{args.frame:04d}_{int(u)}_{int(v)}.png"
-    cv2.imwrite(str(f), out)
-    print(f)
+    _write_gridded(args, img, box, f"crop_{args.frame:04d}_{int(u)}_{int(v)}.png", minor=args.minor)
 
 
 def cmd_view(args) -> None:

@@ -10,7 +10,6 @@ import pytest
 
 sim = pytest.importorskip("d2f.sim", reason="the simulator module d2f.sim is not built")
 
-from d2f.tasks import run as run_mod  # noqa: E402
 from d2f.tasks.dreamer import SimDreamer  # noqa: E402
 from d2f.tasks.grasp_selection import select_grasp  # noqa: E402
 from d2f.tasks.run import RunOptions, grasp_window, run_task  # noqa: E402

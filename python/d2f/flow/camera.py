@@ -72,14 +72,9 @@ class Camera:
 
     @classmethod
     def load(cls, path: str | Path) -> "Camera":
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"camera file not found: {path}")
-        try:
-            d = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"camera file {path} is not valid JSON: {e}") from e
-        return cls.from_dict(d)
+        from d2f._json import read_json
+
+        return cls.from_dict(read_json(path, "camera file"))
 
     def to_dict(self) -> dict:
         return {"width": self.width, "height": self.height, "K": self.K.tolist(), "T_robot_cam": self.T_robot_cam.tolist()}

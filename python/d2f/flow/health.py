@@ -31,7 +31,6 @@ Everything runs at a reduced resolution (long side ``work_px``) for speed.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -84,9 +83,9 @@ class HealthReport:
         return {"usable": self.usable, "checks": {k: c.to_dict() for k, c in self.checks.items()}}
 
     def save(self, path: str | Path) -> None:
-        from d2f._atomic import write_text_atomic
+        from d2f._json import write_json_atomic
 
-        write_text_atomic(path, json.dumps(self.to_dict(), indent=2))
+        write_json_atomic(path, self.to_dict())
 
 
 def _grade(value: float, warn: float, reject: float, *, higher_is_worse: bool = True) -> str:

@@ -33,7 +33,6 @@ Annotation files (JSON, ``tests/data/real_videos/<clip>.json``) are read and che
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,13 +82,10 @@ class Annotation:
 
     @classmethod
     def load(cls, path: str | Path) -> "Annotation":
+        from d2f._json import read_json
+
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"annotation not found: {path}")
-        try:
-            d = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"annotation {path} is not valid JSON: {e}") from e
+        d = read_json(path, "annotation")
         try:
             return cls.from_dict(d)
         except ValueError as e:

@@ -14,7 +14,6 @@
 
 from __future__ import annotations
 
-import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,21 +56,18 @@ class GraspSet:
                 "info": self.info}
 
     def save(self, path: str | Path) -> None:
-        from d2f._atomic import write_text_atomic
+        from d2f._json import write_json_atomic
 
-        write_text_atomic(path, json.dumps(self.to_dict(), indent=2, default=_plain))
+        write_json_atomic(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path, robot: str | None = None) -> "GraspSet":
         """Reads ``grasps.json``; ValueError naming the file for another format or (with ``robot``)
         another robot's grasps."""
+        from d2f._json import read_json
+
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"grasp file not found: {path}")
-        try:
-            d = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{path}: not valid JSON ({e})") from None
+        d = read_json(path, "grasp file")
         if not isinstance(d, dict) or d.get("format") != GRASPS_FORMAT:
             raise ValueError(f"{path}: not a d2f grasp file (expected format {GRASPS_FORMAT!r})")
         if robot is not None and d.get("robot") != robot:
@@ -92,14 +88,6 @@ class GraspSet:
         return cls(poses, widths, np.array([c.get("score", 0.0) for c in cands], float), [c.get("view", "?") for c in cands],
                    order, list(d.get("reasons", ["given"] * len(order))), d.get("robot", "franka_panda"),
                    d.get("frame", "robot_base"), d.get("info", {}))
-
-
-def _plain(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    return str(o)
 
 
 def movable_part_mask(flow, mask: np.ndarray, radius_px: float = 12.0) -> np.ndarray:

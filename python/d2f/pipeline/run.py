@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from d2f._json import write_json_atomic
+
 __all__ = ["READY_Q", "load_robot", "plan_from_grasps", "run_files"]
 
 # the Franka's "ready" posture (franka_ros), the default start of a plan
@@ -165,7 +167,7 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             S.artifacts["flow"] = str(out / "flow.npz")
             health = flow.provenance["health"]
             S.provenance["flow_health"] = health
-            (stage_dir / "flow.health.json").write_text(__import__("json").dumps(health, indent=2))
+            write_json_atomic(stage_dir / "flow.health.json", health)
             S.artifacts["flow_health"] = str(out / "flow.health.json")
             if not health["usable"] and not force:
                 why = "; ".join(f"{k}: {c['reason']}" for k, c in health["checks"].items() if c["severity"] == "reject")

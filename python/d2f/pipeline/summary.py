@@ -4,12 +4,9 @@ perception (issue 12: every number d2f publishes says so)."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 __all__ = ["Perception", "RunSummary"]
 
@@ -62,14 +59,6 @@ class RunSummary:
         return {k: v for k, v in d.items() if v is not None or k in ("success", "metric", "metric_name", "stage", "reason")}
 
     def save(self, path: str | Path) -> None:
-        from d2f._atomic import write_bytes_atomic
+        from d2f._json import write_json_atomic
 
-        write_bytes_atomic(path, json.dumps(self.to_dict(), indent=2, default=_plain).encode())
-
-
-def _plain(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    return str(o)
+        write_json_atomic(path, self.to_dict())

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from d2f._json import write_json_atomic
 from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_flow, plan_longest, rigid_inliers
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
@@ -179,7 +180,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         health = flow.provenance.get("health")
         if health is not None:
             S.provenance["flow_health"] = health
-            artefact("flow.health.json", lambda p: p.write_text(__import__("json").dumps(health, indent=2)))
+            artefact("flow.health.json", lambda p: write_json_atomic(p, health))
             if not health["usable"] and not opts.force:
                 why = "; ".join(f"{k}: {c['reason']}" for k, c in health["checks"].items() if c["severity"] == "reject")
                 raise _Failure("flow", f"the flow is unusable ({why}); --force plans from it anyway")

@@ -1,0 +1,39 @@
+"""JSON files of the package: one reader with the package's errors, one atomic writer that takes numpy
+values (arrays as lists, numpy scalars as numbers)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from d2f._atomic import write_text_atomic
+
+__all__ = ["plain", "read_json", "write_json_atomic"]
+
+
+def plain(o):
+    """``json.dumps``'s ``default`` for numpy values (anything else: its ``str``)."""
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    return str(o)
+
+
+def write_json_atomic(path: str | Path, obj) -> Path:
+    """Writes ``obj`` as indented JSON to ``path`` atomically (numpy values allowed); returns the path."""
+    return write_text_atomic(path, json.dumps(obj, indent=2, default=plain))
+
+
+def read_json(path: str | Path, what: str):
+    """The JSON value in ``path``; FileNotFoundError "<what> not found: <path>", ValueError
+    "<what> <path> is not valid JSON: …"."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{what} {path} is not valid JSON: {e}") from e
