@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["GraspSet", "grasp_set", "movable_part_mask", "propose_grasps", "rank_grasps", "static_share"]
+__all__ = ["GraspSet", "flipped", "grasp_set", "movable_part_mask", "propose_grasps", "rank_grasps", "static_share"]
 
 GRASPS_FORMAT = "d2f.grasps/1"
 
@@ -88,6 +88,11 @@ class GraspSet:
         return cls(poses, widths, np.array([c.get("score", 0.0) for c in cands], float), [c.get("view", "?") for c in cands],
                    order, list(d.get("reasons", ["given"] * len(order))), d.get("robot", "franka_panda"),
                    d.get("frame", "robot_base"), d.get("info", {}))
+
+
+def flipped(T: np.ndarray) -> np.ndarray:
+    """The same parallel-jaw grasp turned 180° about its approach (fingers swapped)."""
+    return np.asarray(T) @ np.diag([-1.0, -1.0, 1.0, 1.0])
 
 
 def movable_part_mask(flow, mask: np.ndarray, radius_px: float = 12.0) -> np.ndarray:

@@ -22,13 +22,19 @@ def hand_contact_frame(flow_points, flow_visible, thumb, radius: float = 0.05) -
     return None
 
 
-def _rigid_residual(a: np.ndarray, b: np.ndarray) -> float:
-    """Median distance [m] left after the best rigid motion of points ``a`` (n, 3) onto ``b``."""
-    ca, cb = a - a.mean(axis=0), b - b.mean(axis=0)
-    U, _, Vt = np.linalg.svd(ca.T @ cb)
+def _kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion (R, t) taking points ``a`` (n, 3) onto ``b`` best in least squares (Kabsch)."""
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    U, _, Vt = np.linalg.svd((a - ca).T @ (b - cb))
     D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
     R = Vt.T @ D @ U.T
-    return float(np.median(np.linalg.norm(cb - ca @ R.T, axis=1)))
+    return R, cb - R @ ca
+
+
+def _rigid_residual(a: np.ndarray, b: np.ndarray) -> float:
+    """Median distance [m] left after the best rigid motion of points ``a`` (n, 3) onto ``b``."""
+    R, c = _kabsch(a, b)
+    return float(np.median(np.linalg.norm(a @ R.T + c - b, axis=1)))
 
 
 def grasp_window(flow_points, flow_visible, thumb, t_grasp: int, near: float = np.inf, leave: float = 0.03,
@@ -115,14 +121,6 @@ def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, ma
                 p.metadata["prefix"] = f"the first {n} of {T} flow frames (the rest beyond the arm's reach)"
             return p, n
     return first
-
-
-def _kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
-    U, _, Vt = np.linalg.svd((a - ca).T @ (b - cb))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return R, cb - R @ ca
 
 
 def rigid_inliers(points: np.ndarray, visible: np.ndarray, *, tol_m: float = 0.012, hypotheses: int = 64,

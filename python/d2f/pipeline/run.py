@@ -63,6 +63,7 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     """The first grasp in ``grasps.order`` (either finger order) whose pre-grasp and grasp have IK
     solutions from ``q0`` and whose flow-following plan is ``ok``; else the best failed attempt.
     Returns a `GraspPlan`, or None when no grasp in the order is reachable."""
+    from d2f.pipeline.grasp import flipped
     from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_longest, rigid_inliers
 
     t_hand = grasps.info.get("timestep")
@@ -76,7 +77,7 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     kw = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
     best = None
     for gi in grasps.order:
-        for G in (np.asarray(grasps.poses[gi]), np.asarray(grasps.poses[gi]) @ np.diag([-1.0, -1.0, 1.0, 1.0])):
+        for G in (np.asarray(grasps.poses[gi]), flipped(grasps.poses[gi])):
             pre = G.copy()
             pre[:3, 3] -= 0.10 * G[:3, 2]
             r_pre = robot.ik(pre, q0)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from d2f._json import write_json_atomic
+from d2f.pipeline.grasp import flipped
 from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_flow, plan_longest, rigid_inliers
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
@@ -74,11 +75,6 @@ class _Failure(Exception):
     def __init__(self, stage: str, reason: str):
         super().__init__(reason)
         self.stage, self.reason = stage, reason
-
-
-def _flip(T: np.ndarray) -> np.ndarray:
-    """The same parallel-jaw grasp turned 180° about its approach (fingers swapped)."""
-    return T @ np.diag([-1.0, -1.0, 1.0, 1.0])
 
 
 def _perception(opts: RunOptions, click=None):
@@ -366,7 +362,7 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
         pose = np.asarray(grasps.poses[gi])
         for seed_q in seeds:
             done = False
-            for cand in (pose, _flip(pose)):
+            for cand in (pose, flipped(pose)):
                 pre = cand.copy()
                 pre[:3, 3] -= 0.10 * cand[:3, 2]
                 try:
