@@ -29,11 +29,13 @@ def write_json_atomic(path: str | Path, obj) -> Path:
 
 def read_json(path: str | Path, what: str):
     """The JSON value in ``path``; FileNotFoundError "<what> not found: <path>", ValueError
-    "<what> <path> is not valid JSON: …"."""
+    "<what> <path> is not valid JSON: …" (also for unreadable files, non-UTF-8 bytes, nesting too deep)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{what} not found: {path}")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{what} {path} is not valid JSON: {e}") from e
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise ValueError(f"{what} {path} is not valid JSON: {type(e).__name__}: {e}") from None
+    except OSError as e:
+        raise ValueError(f"cannot read {what} {path}: {e.strerror or e}") from None

@@ -97,10 +97,9 @@ def train(args) -> int:
                                        blocks=args.blocks, log=log)
     model.meta.update({"command": _command(), "data": str(args.data), "data_meta": meta})
     model.save(out)
-    sidecar = out.with_suffix(".json")
-    tmp = sidecar.with_name(sidecar.name + ".tmp")
-    tmp.write_text(json.dumps({**model.meta, "final_loss": model.losses[-1]}, indent=2, default=str) + "\n")
-    tmp.replace(sidecar)
+    from d2f._atomic import write_text_atomic
+
+    write_text_atomic(out.with_suffix(".json"), json.dumps({**model.meta, "final_loss": model.losses[-1]}, indent=2, default=str) + "\n")
     print(f"wrote {out} (final loss {model.losses[-1]:.4f})")
     return 0
 

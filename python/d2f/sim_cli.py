@@ -41,6 +41,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 def run_render(args: argparse.Namespace) -> int:
     import d2f.sim
+    from d2f._atomic import atomic_path, write_text_atomic
     from d2f.sim._png import write_png
 
     if args.seed < 0:
@@ -54,10 +55,8 @@ def run_render(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_png(out / "rgb.png", view.rgb)
     depth = np.asarray(view.depth, dtype=np.float32)
-    tmp = out / "depth.npy.tmp"
-    with open(tmp, "wb") as f:
-        np.save(f, depth)
-    tmp.replace(out / "depth.npy")
+    with atomic_path(out / "depth.npy") as tmp:
+        np.save(tmp, depth)
     write_png(out / "depth_mm.png", np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16))
     write_png(out / "seg.png", np.asarray(view.seg).astype(np.uint16))
     meta = {
@@ -71,9 +70,7 @@ def run_render(args: argparse.Namespace) -> int:
         "depth": "depth.npy: float32 metres, 0 = no hit; depth_mm.png: uint16 millimetres (scale 0.001 m per unit)",
         "segmentation": {str(i): label for i, label in enumerate(world.segmentation_labels)},
     }
-    tmp = out / "camera.json.tmp"
-    tmp.write_text(json.dumps(meta, indent=2))
-    tmp.replace(out / "camera.json")
+    write_text_atomic(out / "camera.json", json.dumps(meta, indent=2))
     print(f"wrote {out}/rgb.png, depth.npy, depth_mm.png, seg.png, camera.json ({cam.name}, {cam.width}x{cam.height})")
     return 0
 

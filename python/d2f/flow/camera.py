@@ -20,13 +20,27 @@ from d2f._atomic import write_text_atomic
 def _matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:
     try:
         a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OverflowError) as e:
         raise ValueError(f"expected {name} as a {shape[0]}x{shape[1]} matrix of numbers, got {value!r}") from e
     if a.shape != shape:
         raise ValueError(f"expected {name} with shape {shape}, got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"expected {name} with finite entries, got NaN or inf: {a.tolist()}")
     return a
+
+
+MAX_SIDE = 65536  # [px] a bound on width and height: larger is a unit mistake, not a camera
+
+
+def _side(value, name: str) -> int:
+    """A camera width or height: an integer (or an integral float) in [1, MAX_SIDE]; ValueError otherwise
+    (None, lists, bools, strings, NaN, inf, fractions, 0, negatives, huge values)."""
+    ok = not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
+    if ok and isinstance(value, (float, np.floating)):
+        ok = bool(np.isfinite(value)) and float(value).is_integer()
+    if not ok or not 1 <= int(value) <= MAX_SIDE:
+        raise ValueError(f"expected the camera {name} as a positive integer number of pixels (at most {MAX_SIDE}), got {value!r}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -39,10 +53,8 @@ class Camera:
     T_robot_cam: np.ndarray
 
     def __post_init__(self) -> None:
-        if int(self.width) != self.width or int(self.height) != self.height or self.width <= 0 or self.height <= 0:
-            raise ValueError(f"expected a positive integer camera width and height, got {self.width}x{self.height}")
-        object.__setattr__(self, "width", int(self.width))
-        object.__setattr__(self, "height", int(self.height))
+        object.__setattr__(self, "width", _side(self.width, "width"))
+        object.__setattr__(self, "height", _side(self.height, "height"))
         K = _matrix(self.K, (3, 3), "K")
         if K[0, 0] <= 0 or K[1, 1] <= 0 or not np.allclose(K[2], [0, 0, 1]) or abs(K[1, 0]) > 1e-9:
             raise ValueError(f"expected K = [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0, got {K.tolist()}")

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from d2f._arrays import json_object, read_npz, real_array
 from d2f._atomic import atomic_path
 from d2f.flow.camera import Camera
 
@@ -47,15 +48,21 @@ class ObjectFlow:
     provenance: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.points = np.ascontiguousarray(self.points, dtype=np.float64)
-        self.visible = np.asarray(self.visible, dtype=bool)
-        self.tracks_2d = np.asarray(self.tracks_2d, dtype=np.float64)
-        self.track_visible = np.asarray(self.track_visible, dtype=bool)
-        self.query_px = np.asarray(self.query_px, dtype=np.float64)
-        self.mask = np.asarray(self.mask, dtype=bool)
-        self.movable = np.asarray(self.movable, dtype=bool)
+        self.points = np.ascontiguousarray(real_array(self.points, "points"))
+        self.visible = real_array(self.visible, "visible", bool)
+        self.tracks_2d = real_array(self.tracks_2d, "tracks_2d")
+        self.track_visible = real_array(self.track_visible, "track_visible", bool)
+        self.query_px = real_array(self.query_px, "query_px")
+        self.mask = real_array(self.mask, "mask", bool)
+        self.movable = real_array(self.movable, "movable", bool)
+        if not isinstance(self.camera, Camera):
+            raise ValueError(f"expected camera as a d2f.flow.Camera, got {type(self.camera).__name__}")
+        if not isinstance(self.provenance, dict):
+            raise ValueError(f"expected provenance as a dict, got {type(self.provenance).__name__}")
         if self.points.ndim != 3 or self.points.shape[2] != 3:
             raise ValueError(f"expected points with shape (T, n, 3), got {self.points.shape}")
+        if self.points.shape[0] < 1:
+            raise ValueError("expected a flow of at least one frame, got 0 frames")
         T, n = self.points.shape[:2]
         for name, shape in (("visible", (T, n)), ("tracks_2d", (T, n, 2)), ("track_visible", (T, n)),
                             ("query_px", (n, 2)), ("movable", (n,)),
@@ -66,12 +73,13 @@ class ObjectFlow:
         for name in ("thumb", "thumb_2d"):
             v = getattr(self, name)
             if v is not None:
-                v = np.asarray(v, dtype=np.float64)
+                v = real_array(v, name)
                 k = 3 if name == "thumb" else 2
                 if v.shape != (T, k):
                     raise ValueError(f"expected {name} with shape ({T}, {k}), got {v.shape}")
                 setattr(self, name, v)
-        if not np.isfinite(self.fps) or self.fps <= 0:
+        if isinstance(self.fps, (bool, np.bool_)) or not isinstance(self.fps, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(self.fps) or self.fps <= 0:
             raise ValueError(f"expected a positive fps, got {self.fps}")
 
     @property
@@ -103,30 +111,31 @@ class ObjectFlow:
 
     @classmethod
     def load(cls, path: str | Path) -> "ObjectFlow":
+        """Reads a flow written by `save`. FileNotFoundError when there is no file; ValueError naming the
+        file and the problem for anything wrong in it (not an .npz, corrupt, wrong version, types, shapes)."""
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"flow file not found: {path}")
+        z = read_npz(path, "a d2f flow file (.npz)")
+        if "meta" not in z:
+            raise ValueError(f"{path} is not a d2f flow file: no 'meta' entry")
+        meta = json_object(z["meta"], path, "flow")
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{path} is not a d2f flow file: format {meta.get('format')!r}")
+        if meta.get("version") != FORMAT_VERSION:
+            raise ValueError(f"{path} has flow format version {meta.get('version')!r}, this d2f reads version {FORMAT_VERSION}")
+        need = ["points", "visible", "tracks_2d", "track_visible", "query_px", "mask", "movable"]
+        missing = [k for k in need + ["camera", "fps"] if k not in (meta if k in ("camera", "fps") else z)]
+        if missing:
+            raise ValueError(f"{path} lacks {', '.join(missing)}")
+        fps = meta["fps"]
+        if isinstance(fps, bool) or not isinstance(fps, (int, float)):
+            raise ValueError(f"{path}: expected fps as a number, got {fps!r}")
         try:
-            z = np.load(path, allow_pickle=False)
-        except Exception as e:  # noqa: BLE001 - zip/pickle/format errors all mean "not a flow file"
-            raise ValueError(f"{path} is not a d2f flow file (.npz): {e}") from e
-        with z:
-            if "meta" not in z:
-                raise ValueError(f"{path} is not a d2f flow file: no 'meta' entry")
-            meta = json.loads(str(z["meta"]))
-            if meta.get("format") != FORMAT:
-                raise ValueError(f"{path} is not a d2f flow file: format {meta.get('format')!r}")
-            if meta.get("version") != FORMAT_VERSION:
-                raise ValueError(f"{path} has flow format version {meta.get('version')}, this d2f reads version {FORMAT_VERSION}")
-            need = ["points", "visible", "tracks_2d", "track_visible", "query_px", "mask", "movable"]
-            missing = [k for k in need if k not in z]
-            if missing:
-                raise ValueError(f"{path} lacks {', '.join(missing)}")
-            a = {k: z[k] for k in need}
-            return cls(**a, camera=Camera.from_dict(meta["camera"]), fps=float(meta["fps"]),
-                       thumb=z["thumb"] if "thumb" in z else None,
-                       thumb_2d=z["thumb_2d"] if "thumb_2d" in z else None,
-                       provenance=meta.get("provenance", {}))
+            return cls(**{k: z[k] for k in need}, camera=Camera.from_dict(meta["camera"]), fps=float(fps),
+                       thumb=z.get("thumb"), thumb_2d=z.get("thumb_2d"), provenance=meta.get("provenance", {}))
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
 
 
 def _json_default(o):

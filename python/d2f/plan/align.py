@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from d2f._arrays import real_array
+
 __all__ = ["time_align", "nearest_frame"]
 
 METHODS = ("uniform", "nearest_shape")
+MAX_STEPS = 10_000  # plan steps: more is a mistake (the optimiser's problem grows with steps x points)
 
 
 def _check_flow(points: np.ndarray, visible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    points = np.asarray(points, dtype=np.float64)
+    points = real_array(points, "points")
     visible = np.asarray(visible)
     if points.ndim != 3 or points.shape[2] != 3:
         raise ValueError(f"expected points of shape (T, n, 3), got {points.shape}")
@@ -43,8 +46,8 @@ def time_align(points, visible, steps: int, method: str = "uniform") -> tuple[np
     Invisible target entries are NaN.
     """
     points, visible = _check_flow(points, visible)
-    if not isinstance(steps, (int, np.integer)) or steps < 1:
-        raise ValueError(f"steps must be a positive integer, got {steps!r}")
+    if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+        raise ValueError(f"steps must be a positive integer of at most {MAX_STEPS}, got {steps!r}")
     if method not in METHODS:
         raise ValueError(f"unknown time-alignment method {method!r}; expected one of {METHODS}")
     t = points.shape[0]

@@ -6,7 +6,6 @@ import json
 import os
 import struct
 import io
-import zipfile
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from d2f import _core
+from d2f._arrays import json_object, read_npz, real_array
 from d2f._atomic import write_bytes_atomic
 
 __all__ = ["Plan", "FORMAT_VERSION"]
@@ -42,15 +42,25 @@ class Plan:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.times = np.asarray(self.times, dtype=np.float64)
-        self.waypoints = np.asarray(self.waypoints, dtype=np.float64)
-        self.tcp_poses = np.asarray(self.tcp_poses, dtype=np.float64)
+        self.times = real_array(self.times, "times")
+        self.waypoints = real_array(self.waypoints, "waypoints")
+        self.tcp_poses = real_array(self.tcp_poses, "tcp_poses")
         k = self.times.shape[0] if self.times.ndim == 1 else -1
         if k < 1 or self.waypoints.ndim != 2 or self.waypoints.shape[0] != k or self.tcp_poses.shape != (k, 4, 4):
             raise ValueError(f"inconsistent plan: times {self.times.shape}, waypoints {self.waypoints.shape}, "
                              f"tcp_poses {self.tcp_poses.shape}")
+        for name in ("times", "waypoints", "tcp_poses"):
+            if not np.isfinite(getattr(self, name)).all():
+                raise ValueError(f"expected finite plan {name}, got NaN or inf")
+        if isinstance(self.joint_names, (str, bytes)) or not all(isinstance(n, str) for n in self.joint_names):
+            raise ValueError(f"expected joint_names as a list of strings, got {self.joint_names!r}")
+        self.joint_names = list(self.joint_names)
         if len(self.joint_names) != self.waypoints.shape[1]:
             raise ValueError(f"{len(self.joint_names)} joint names for {self.waypoints.shape[1]} joints")
+        if not isinstance(self.status, str) or not isinstance(self.message, str):
+            raise ValueError(f"expected status and message as strings, got {self.status!r}, {self.message!r}")
+        if not isinstance(self.optimisation, dict) or not isinstance(self.metadata, dict):
+            raise ValueError("expected optimisation and metadata as dicts")
         self._trajectory = _core.JointTrajectory(self.times, self.waypoints)
 
     @property
@@ -131,20 +141,28 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Plan":
-        """Reads a plan written by `save`; checks the format version and the shapes."""
+        """Reads a plan written by `save`; checks the format version, the types and the shapes.
+        ValueError naming the file and the problem for a missing file and for anything wrong in it."""
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"no plan file at {path}")
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                meta = json.loads(bytes(data["meta"]).decode())
-                arrays = {k: data[k] for k in data.files if k != "meta"}
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as e:
-            raise ValueError(f"{path} is not a readable d2f plan file: {e}") from e
+        arrays = read_npz(path, "a readable d2f plan file")
+        if "meta" not in arrays:
+            raise ValueError(f"{path}: not a d2f plan file (no 'meta' entry)")
+        meta = json_object(arrays.pop("meta"), path, "plan")
         if meta.get("format") != "d2f.plan":
-            raise ValueError(f"{path} is not a d2f plan file")
+            raise ValueError(f"{path}: not a d2f plan file (format {meta.get('format')!r})")
         if meta.get("format_version") != FORMAT_VERSION:
-            raise ValueError(f"{path} has plan format version {meta.get('format_version')}, this d2f reads {FORMAT_VERSION}")
+            raise ValueError(f"{path} has plan format version {meta.get('format_version')!r}, this d2f reads {FORMAT_VERSION}")
+        names = meta.get("joint_names")
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ValueError(f"{path}: expected joint_names as a list of strings, got {names!r}")
+        for key, kind in (("status", str), ("message", str), ("optimisation", dict), ("metadata", dict)):
+            if key == "status" and key not in meta:
+                raise ValueError(f"{path}: the plan has no status")
+            if key in meta and not isinstance(meta[key], kind):
+                raise ValueError(f"{path}: expected the plan's {key} as a JSON {'string' if kind is str else 'object'}, "
+                                 f"got {type(meta[key]).__name__}")
         optimisation = dict(meta.get("optimisation", {}))
         for key in _OPT_ARRAYS:
             if f"optimisation/{key}" in arrays:
@@ -152,7 +170,9 @@ class Plan:
         for key in ("times", "waypoints", "tcp_poses"):
             if key not in arrays:
                 raise ValueError(f"{path} lacks the array {key!r}")
-        return cls(times=arrays["times"], waypoints=arrays["waypoints"], tcp_poses=arrays["tcp_poses"],
-                   joint_names=list(meta["joint_names"]), status=meta["status"], message=meta.get("message", ""),
-                   optimisation=optimisation, metadata=meta.get("metadata", {}))
-
+        try:
+            return cls(times=arrays["times"], waypoints=arrays["waypoints"], tcp_poses=arrays["tcp_poses"],
+                       joint_names=names, status=meta["status"], message=meta.get("message", ""),
+                       optimisation=optimisation, metadata=meta.get("metadata", {}))
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None

@@ -10,7 +10,8 @@ import numpy as np
 
 from d2f import _core
 from d2f._options import make_options
-from d2f.plan.align import time_align
+from d2f._arrays import count, real_array
+from d2f.plan.align import MAX_STEPS, time_align
 from d2f.plan.plan import Plan
 
 __all__ = ["optimize_rigid_grasp", "make_joint_plan", "plan_rigid_grasp"]
@@ -73,10 +74,13 @@ def plan_rigid_grasp(robot, q0, points, visible, *, steps: int = 64, align: str 
     configuration (the object held). Points not visible at frame 0 are not attached (their TCP-frame
     position is unknown). ``options`` go to `optimize_rigid_grasp`, ``joint_plan`` to `make_joint_plan`.
     """
-    points = np.asarray(points, dtype=np.float64)
-    visible = np.asarray(visible)
-    if points.ndim != 3 or visible.shape != points.shape[:2]:
+    points = real_array(points, "points")
+    visible = real_array(visible, "visible", bool)
+    if points.ndim != 3 or points.shape[2] != 3 or visible.shape != points.shape[:2]:
         raise ValueError(f"expected points (T, n, 3) and visible (T, n), got {points.shape} and {visible.shape}")
+    if points.shape[0] < 2:
+        raise ValueError(f"need a flow of at least 2 frames, got {points.shape[0]}")
+    count(steps, "steps", 1, MAX_STEPS)
     attached = visible[0].astype(bool)
     if attached.sum() == 0:
         raise ValueError("no flow point is visible at frame 0: nothing can be attached to the gripper")

@@ -101,12 +101,11 @@ def _transition(world, sim, perception, shape: TShape, rng, particles: bool):
 
 def save_transitions(path, data: dict, meta: dict) -> None:
     """Writes ``data`` and ``meta`` (seed, command, ...) to an .npz atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    from d2f._atomic import atomic_path
+
     meta = {"format": FORMAT, "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **meta}
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **data)
-    tmp.replace(path)
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **data)
 
 
 def load_transitions(path) -> tuple[dict, dict]:

@@ -243,11 +243,11 @@ class PoseModel(DynamicsModel):
         """Writes the checkpoint atomically (torch state + stats + meta)."""
         import torch
 
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save({"kind": "pose", "state": self.net.state_dict(),
-                    "stats": {k: v.tolist() for k, v in self.stats.items()}, "meta": self.meta}, tmp)
-        tmp.replace(path)
+        from d2f._atomic import atomic_path
+
+        with atomic_path(path) as tmp:
+            torch.save({"kind": "pose", "state": self.net.state_dict(),
+                        "stats": {k: v.tolist() for k, v in self.stats.items()}, "meta": self.meta}, tmp)
 
     @classmethod
     def load(cls, path) -> "PoseModel":

@@ -209,10 +209,10 @@ class ParticleModel(DynamicsModel):
     def save(self, path) -> None:
         import torch
 
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save({"kind": "particle", "state": self.net.state_dict(), "meta": self.meta}, tmp)
-        tmp.replace(path)
+        from d2f._atomic import atomic_path
+
+        with atomic_path(path) as tmp:
+            torch.save({"kind": "particle", "state": self.net.state_dict(), "meta": self.meta}, tmp)
 
     @classmethod
     def load(cls, path) -> "ParticleModel":

@@ -30,10 +30,9 @@ def write_png(path: str | Path, image: np.ndarray) -> None:
     raw = np.concatenate([np.zeros((h, 1), np.uint8), np.ascontiguousarray(row)], axis=1).tobytes()
     data = (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0))
             + _chunk(b"IDAT", zlib.compress(raw, 6)) + _chunk(b"IEND", b""))
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+    from d2f._atomic import write_bytes_atomic
+
+    write_bytes_atomic(path, data)
 
 
 def read_png(path: str | Path) -> np.ndarray:
