@@ -2,13 +2,26 @@
 
 A subcommand module exposes ``register(subparsers)``, which adds its parser and sets
 ``func=<callable(args) -> int>``. Heavy imports happen inside the command, not at start-up.
+
+Exit codes (every subcommand): 0 success, 1 the task ran and failed (a verdict, a plan that is not
+ok), 2 bad input (one line on stderr, no traceback, nothing written), 3 an internal error (a one-line
+report; the traceback with ``--debug``). Every argument is checked before any work: the argument types
+below (seeds, counts, finite numbers) at parse time, paths (``check_out_dir``/``check_out_file``) at
+the top of each command.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import tempfile
+import traceback
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+SEED_MAX = 2**32 - 1  # every seed fits the C++ engine's and torch's seed types, with room for seed + trial
 
 # Modules that register subcommands, imported only when the CLI runs.
 _COMMANDS: list[str] = [
@@ -21,8 +34,109 @@ _COMMANDS: list[str] = [
 ]
 
 
+# --- argument types (argparse ``type=``): a bad value is a usage error, exit 2 ---------------------
+
+def seed(text: str) -> int:
+    """A seed: an integer in [0, 2^32 − 1]."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
+    if not 0 <= v <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"expected a seed in [0, {SEED_MAX}], got {text}")
+    return v
+
+
+def count(lo: int, hi: int | None = None):
+    """An argument type: an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if v < lo or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text}" if hi is not None
+                                             else f"expected an integer >= {lo}, got {text}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def finite(text: str) -> float:
+    """A finite real number (argparse's ``float`` takes "nan" and "inf")."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+    return v
+
+
+def positive(text: str) -> float:
+    """A finite number > 0."""
+    v = finite(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return v
+
+
+# --- output paths, checked before any work ----------------------------------------------------------
+
+def _probe_folder(folder: Path, what: str) -> None:
+    """ValueError unless a file can be created in ``folder`` (or in its nearest existing ancestor)."""
+    probe = folder
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ValueError(f"{what} {folder}: {probe} is a file, not a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".d2f-probe-", dir=probe)
+    except OSError as e:
+        raise ValueError(f"{what} {folder}: cannot write in {probe} ({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def check_out_dir(path, what: str = "--out") -> Path:
+    """An output folder: absent (it will be created) or a folder, and writable. ValueError otherwise."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{what} {path} exists and is not a folder")
+    _probe_folder(path, what)
+    return path
+
+
+def check_out_file(path, what: str = "--out", suffixes: tuple[str, ...] = ()) -> Path:
+    """An output file: not a folder, with one of ``suffixes`` (if given), in a writable folder."""
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise ValueError(f"expected {what} to end in {' or '.join(suffixes)}, got {path}")
+    if path.is_dir():
+        raise ValueError(f"{what} {path} is a folder; expected a file path")
+    _probe_folder(path.parent, what)
+    return path
+
+
+def check_in_file(path, what: str, suffixes: tuple[str, ...] = ()) -> Path:
+    """An input file that exists, with one of ``suffixes`` (if given)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}" if not path.exists() else f"{what} {path} is not a file")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise ValueError(f"expected {what} to be a {' or '.join(suffixes)} file, got {path}")
+    return path
+
+
+# --- the program ------------------------------------------------------------------------------------
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="d2f", description="Dream2Flow: manipulation by following 3D object flow.")
+    parser = argparse.ArgumentParser(prog="d2f", description="Dream2Flow: manipulation by following 3D object flow.",
+                                     epilog="exit codes: 0 success, 1 task failed, 2 bad input, 3 internal error")
+    parser.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in _COMMANDS:
@@ -30,14 +144,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _bad_input_types() -> tuple[type, ...]:
+    types: list[type] = [ValueError, FileNotFoundError, NotADirectoryError, IsADirectoryError, PermissionError]
+    try:
+        import d2f
+
+        types.append(d2f.Error)
+    except ImportError:  # the extension is missing: every command that needs it fails as an internal error
+        pass
+    return tuple(types)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv  # also after the subcommand: d2f run ... --debug
+    args = parser.parse_args([a for a in argv if a != "--debug"] if debug else argv)
+    args.debug = debug
+    name = " ".join(str(x) for x in (args.command, *(getattr(args, k, None) for k in ("scene_command", "pusht_command")))
+                    if x)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"d2f {args.command}: error: {e}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        print(f"d2f {name}: interrupted", file=sys.stderr)
+        return 130
+    except _bad_input_types() as e:
+        msg = " ".join(str(e).split()) or type(e).__name__
+        print(f"d2f {name}: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as e:  # noqa: BLE001 - the last line of defence: a report, not a traceback
+        if args.debug:
+            traceback.print_exc()
+        msg = " ".join(str(e).split())
+        print(f"d2f {name}: internal error: {type(e).__name__}: {msg}" + ("" if args.debug else " (--debug for the traceback)"),
+              file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

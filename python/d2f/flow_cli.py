@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
+
+from d2f.cli import check_in_file, check_out_file, count, finite, positive, seed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,22 +23,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     # without --mask, --box or --points: Grounding DINO + SAM 2 from --models-dir, prompted with --object
     loc = p.add_mutually_exclusive_group()
     loc.add_argument("--mask", help="object mask image or .npy (nonzero = object)")
-    loc.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="object box [px], refined with GrabCut")
-    loc.add_argument("--points", type=float, nargs="+", metavar="UV", help="positive point prompts u v [u v …] [px], refined with GrabCut")
+    loc.add_argument("--box", type=finite, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="object box [px], refined with GrabCut")
+    loc.add_argument("--points", type=finite, nargs="+", metavar="UV", help="positive point prompts u v [u v …] [px], refined with GrabCut")
     p.add_argument("--tracker", choices=["lk", "cotracker3", "cotracker3-online"], default="lk")
     p.add_argument("--depth-video", help="per-frame depth .npy (T×H×W) [m]; without it: --depth-model, else rigid mode")
     p.add_argument("--align-depth", action="store_true", help="the depth video is relative: align it to D0 (scale and shift)")
     p.add_argument("--depth-model", choices=["none", "depth-anything-v2"], default="none")
     p.add_argument("--models-dir", help="folder of local model weights (default $D2F_MODELS_DIR); see d2f.flow.models")
     p.add_argument("--hand", action="store_true", help="also track the thumb tip (mediapipe)")
-    p.add_argument("-n", "--num-points", type=int, help="query points (default min(ceil(1%% of the mask), 1024))")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--fps", type=float, help="frame rate (default: the video's, else 10)")
+    p.add_argument("-n", "--num-points", type=count(1, 100_000), help="query points (default min(ceil(1%% of the mask), 1024))")
+    p.add_argument("--seed", type=seed, default=0)
+    p.add_argument("--fps", type=positive, help="frame rate (default: the video's, else 10)")
     p.add_argument("--movable-only", action="store_true", help="keep only tracks moving ≥ 1 px/frame (paper appendix)")
     p.add_argument("--part-masks", help="per-frame part masks .npy (T×H×W bool): a point outside its frame's mask is invalid "
                                         "there (paper appendix)")
     p.add_argument("--parts", help="rigid mode: a part label image on I0 (.npy H×W int or PNG); one PnP pose per part")
-    p.add_argument("--smooth", type=int, default=1, help="temporal smoothing window [frames] (1: none)")
+    p.add_argument("--smooth", type=count(1, 1000), default=1, help="temporal smoothing window [frames] (1: none)")
     p.add_argument("--out", required=True, help="output ObjectFlow .npz (its health verdict: <out>.health.json)")
     p.add_argument("--deformable", action="store_true", help="the object deforms: the health check does not test rigidity")
     p.add_argument("--no-overlay", action="store_true", help="skip the overlay video and the 3D plot")
@@ -99,9 +100,12 @@ def run(args: argparse.Namespace) -> int:
     from d2f.flow.inputs import make_inputs
     from d2f.flow.pipeline import FlowOptions, extract_flow
 
-    out = Path(args.out)
-    if out.suffix != ".npz":
-        raise ValueError(f"expected --out to end in .npz, got {out}")
+    out = check_out_file(args.out, suffixes=(".npz",))
+    if args.points and len(args.points) % 2:
+        raise ValueError(f"expected --points as pairs u v, got {len(args.points)} numbers")
+    for name in ("part_masks", "parts", "mask", "depth_video", "rgb"):
+        if getattr(args, name):
+            check_in_file(getattr(args, name), "--" + name.replace("_", "-"))
     inputs = make_inputs(args.video, args.rgb, args.depth, args.camera, fps=args.fps, instruction=args.instruction,
                          object_name=args.object, depth_video=args.depth_video)
     stages = _stages(args, inputs)

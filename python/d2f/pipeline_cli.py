@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from d2f.cli import check_in_file, check_out_file, count, finite
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from d2f.tasks_cli import add_object_arguments
@@ -29,8 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--flow", required=True, help="flow.npz (robot base frame)")
     p.add_argument("--grasps", required=True, help="grasps.json (d2f grasp)")
     p.add_argument("--robot", default="franka_panda")
-    p.add_argument("--q0", type=float, nargs="+", help="joint positions at the start [rad] (default: ready)")
-    p.add_argument("--steps", type=int, default=48)
+    p.add_argument("--q0", type=finite, nargs="+", help="joint positions at the start [rad] (default: ready)")
+    p.add_argument("--steps", type=count(2, 10_000), default=48)
     p.add_argument("--out", required=True, help="plan.npz to write")
     p.add_argument("--controller", help="also write the controller's trajectory file (plan.d2ftraj)")
     p.set_defaults(func=plan)
@@ -42,6 +44,7 @@ def grasp(args) -> int:
     from d2f.pipeline.grasp import grasp_set
     from d2f.pipeline.run import load_robot
 
+    check_out_file(args.out, suffixes=(".json",))
     obs = Observation.from_files(args.rgb, args.depth, args.camera)
     load_robot(args.robot)
     flow = _load_flow(args.flow) if args.flow else None
@@ -66,12 +69,14 @@ def plan(args) -> int:
     from d2f.pipeline.grasp import GraspSet
     from d2f.pipeline.run import _q0, load_robot, plan_from_grasps
 
+    check_out_file(args.out, suffixes=(".npz",))
+    if args.controller:
+        check_out_file(args.controller, "--controller")
     robot = load_robot(args.robot)
     q0 = _q0(robot, args.q0)
     flow = _load_flow(args.flow)
+    check_in_file(args.grasps, "grasps file")
     grasps = GraspSet.load(args.grasps, robot=args.robot)
-    if args.steps < 2:
-        raise ValueError(f"expected --steps >= 2, got {args.steps}")
     gp = plan_from_grasps(robot, flow, grasps, q0, steps=args.steps)
     if gp is None:
         print("NOT PLANNED — no grasp in the order is reachable from q0")
@@ -93,7 +98,4 @@ def _load_flow(path):
 
     if not Path(path).is_file():
         raise FileNotFoundError(f"flow file not found: {path}")
-    try:
-        return ObjectFlow.load(path)
-    except (KeyError, OSError) as e:
-        raise ValueError(f"{path}: not a d2f flow file ({e})") from None
+    return ObjectFlow.load(path)

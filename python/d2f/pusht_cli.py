@@ -10,6 +10,8 @@ import shlex
 import sys
 from pathlib import Path
 
+from d2f.cli import check_in_file, check_out_dir, check_out_file, count, seed
+
 DEFAULT_DATA = "build/pusht/transitions.npz"
 DYNAMICS = ("heuristic", "pose", "pose-block", "particle")
 
@@ -26,10 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     ps.required = True
 
     c = ps.add_parser("collect", help="random-push transitions with privileged sim-state particle tracking")
-    c.add_argument("--n", type=int, default=500, help="transitions (paper: 500)")
-    c.add_argument("--seed", type=int, default=1000,
+    c.add_argument("--n", type=count(1, 1_000_000), default=500, help="transitions (paper: 500)")
+    c.add_argument("--seed", type=seed, default=1000,
                    help="episode k uses scene seed SEED + k; the default keeps clear of the eval's initial states (scene seeds 0-9)")
-    c.add_argument("--pushes-per-episode", type=int, default=5)
+    c.add_argument("--pushes-per-episode", type=count(1, 10_000), default=5)
     c.add_argument("--no-particles", action="store_true", help="poses only (enough for the pose model)")
     c.add_argument("--out", default=DEFAULT_DATA)
     c.set_defaults(func=collect)
@@ -38,10 +40,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--model", choices=["pose", "pose-block", "particle"], required=True,
                    help="pose: the paper's block pose + push inputs; pose-block: ours, the push in the block's frame")
     t.add_argument("--data", default=DEFAULT_DATA)
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--epochs", type=int, default=None, help="default: 300 (pose models), 30 (particle)")
-    t.add_argument("--width", type=int, default=32, help="particle model: feature width")
-    t.add_argument("--blocks", type=int, default=2, help="particle model: attention blocks")
+    t.add_argument("--seed", type=seed, default=0)
+    t.add_argument("--epochs", type=count(1, 1_000_000), default=None, help="default: 300 (pose models), 30 (particle)")
+    t.add_argument("--width", type=count(4, 4096), default=32, help="particle model: feature width")
+    t.add_argument("--blocks", type=count(1, 64), default=2, help="particle model: attention blocks")
     t.add_argument("--out", default=None, help="checkpoint path (default: the shipped checkpoint d2f/pusht/checkpoints/MODEL.pt)")
     t.set_defaults(func=train)
 
@@ -63,10 +65,12 @@ def _command() -> str:
 
 
 def collect(args) -> int:
+    from d2f.cli import SEED_MAX
     from d2f.pusht.data import collect_transitions, save_transitions
 
-    if args.n < 1 or args.seed < 0:
-        raise ValueError(f"expected --n >= 1 and --seed >= 0, got {args.n}, {args.seed}")
+    check_out_file(args.out, suffixes=(".npz",))
+    if args.seed + args.n > SEED_MAX:
+        raise ValueError(f"episode k uses scene seed --seed + k: expected --seed + --n <= {SEED_MAX}, got {args.seed} + {args.n}")
     data = collect_transitions(args.n, args.seed, pushes_per_episode=args.pushes_per_episode,
                                particles=not args.no_particles, log=lambda m: print(m, file=sys.stderr))
     save_transitions(args.out, data, {"seed": args.seed, "n": args.n, "command": _command(),
@@ -75,12 +79,25 @@ def collect(args) -> int:
     return 0
 
 
-def train(args) -> int:
+# the arrays each use of a transitions file reads
+POSE_KEYS = ("pose_before", "pose_after", "push")
+PARTICLE_KEYS = ("offsets", "feats", "xyz_after", "is_object", "push", "pose_before")
+
+
+def _transitions(path, keys):
     from d2f.pusht.data import load_transitions
 
-    data, meta = load_transitions(args.data)
-    out = Path(args.out) if args.out else _checkpoint_dir() / f"{args.model}.pt"
-    out.parent.mkdir(parents=True, exist_ok=True)
+    check_in_file(path, "--data", suffixes=(".npz",))
+    data, meta = load_transitions(path)
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ValueError(f"{path} lacks {', '.join(missing)} (collected with --no-particles? the particle model needs them)")
+    return data, meta
+
+
+def train(args) -> int:
+    out = check_out_file(Path(args.out) if args.out else _checkpoint_dir() / f"{args.model}.pt", suffixes=(".pt",))
+    data, meta = _transitions(args.data, POSE_KEYS if args.model in ("pose", "pose-block") else PARTICLE_KEYS)
     log = lambda m: print(m, file=sys.stderr)  # noqa: E731
     if args.model in ("pose", "pose-block"):
         from d2f.pusht.dynamics import PoseModel
@@ -91,8 +108,6 @@ def train(args) -> int:
     else:
         from d2f.pusht.particle_model import ParticleModel
 
-        if args.width < 4 or args.blocks < 1:
-            raise ValueError(f"expected --width >= 4 and --blocks >= 1, got {args.width}, {args.blocks}")
         model = ParticleModel.train_on(data, seed=args.seed, epochs=args.epochs or 30, width=args.width,
                                        blocks=args.blocks, log=log)
     model.meta.update({"command": _command(), "data": str(args.data), "data_meta": meta})
@@ -105,8 +120,20 @@ def train(args) -> int:
 
 
 def load_model(name: str, checkpoint_dir=None):
-    """A dynamics model by name; learned ones from ``checkpoint_dir`` (default: the shipped checkpoints)."""
+    """A dynamics model by name; learned ones from ``checkpoint_dir`` (default: the shipped checkpoints).
+    FileNotFoundError for a missing checkpoint, ValueError for one that cannot be read."""
     d = Path(checkpoint_dir) if checkpoint_dir else _checkpoint_dir()
+    if checkpoint_dir and not d.is_dir():
+        raise FileNotFoundError(f"--checkpoint-dir {d} is not a folder")
+    try:
+        return _load_model(name, d)
+    except (FileNotFoundError, ValueError):
+        raise
+    except Exception as e:  # noqa: BLE001 - a corrupt or foreign checkpoint file is bad input, not a crash
+        raise ValueError(f"cannot read the {name!r} checkpoint in {d}: {type(e).__name__}: {e}") from None
+
+
+def _load_model(name: str, d: Path):
     if name == "heuristic":
         from d2f.pusht.dynamics import HeuristicModel
 
@@ -127,19 +154,21 @@ def load_model(name: str, checkpoint_dir=None):
 
 
 def score(args) -> int:
-    from d2f.pusht.data import load_transitions
     from d2f.pusht.eval import prediction_error
 
-    data, meta = load_transitions(args.data)
+    data, meta = _transitions(args.data, PARTICLE_KEYS)
+    models = {name: load_model(name, args.checkpoint_dir) for name in args.dynamics}  # fail before any work
     print(f"held-out prediction error of the T's particles over {args.data} ({meta.get('command', '?')})\n")
     print("| dynamics | mean [mm] | median [mm] | no-motion mean [mm] |\n|---|---|---|---|")
     for name in args.dynamics:
-        e = prediction_error(load_model(name, args.checkpoint_dir), data)
+        e = prediction_error(models[name], data)
         print(f"| {name} | {1000 * e['mean']:.2f} | {1000 * e['median']:.2f} | {1000 * e['no_motion']:.2f} |")
     return 0
 
 
 def evaluate(args) -> int:
+    if args.out is not None:
+        check_out_dir(args.out)
     return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
                         flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet,
                         oracle=args.oracle)
@@ -151,9 +180,10 @@ def add_ablation_arguments(e, *, trials: bool = True) -> None:
                    help="models to compare (default: particle pose heuristic). pose: the paper's pose model (block pose "
                         "+ push -> pose change); pose-block: ours, the push given in the block's frame")
     if trials:
-        e.add_argument("--trials", type=int, default=100, help="trials per model: initial state k %% 10, seed k // 10")
-    e.add_argument("--r", type=int, default=100, help="sampled pushes per planning step")
-    e.add_argument("--max-pushes", type=int, default=30)
+        e.add_argument("--trials", type=count(1, 100_000), default=100,
+                       help="trials per model: initial state k %% 10, seed k // 10")
+    e.add_argument("--r", type=count(1, 1_000_000), default=100, help="sampled pushes per planning step")
+    e.add_argument("--max-pushes", type=count(1, 100_000), default=30)
     e.add_argument("--observation", choices=["rendered", "tracked", "sim-state"], default="rendered",
                    help="rendered: the T's pose registered to the four cameras' points after every push; tracked: "
                         "the flow's points tracked through every push in the task camera (the paper's way, slower); "
@@ -187,8 +217,8 @@ def _error(e: BaseException) -> dict:
 
 
 def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation: str, flow: str, checkpoint_dir=None,
-                 out=None, quiet: bool = False, oracle: bool = False) -> int:
-    """Runs ``trials`` episodes per model (trial k: initial state k % 10, planner seed k // 10), prints
+                 out=None, quiet: bool = False, oracle: bool = False, seed: int = 0) -> int:
+    """Runs ``trials`` episodes per model (trial k: initial state k % 10, planner seed ``seed`` + k // 10), prints
     the ablation table and, with ``out``, writes results.json, table.md (after every trial, so an
     interrupted run keeps what it did) and the dreamed flows. A trial that raises — or whose initial
     state's flow could not be extracted — is recorded with its error (type and message) and counts as a
@@ -244,22 +274,22 @@ def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation:
 
     for name, model in models.items():
         for k in range(trials):
-            state, seed = INITIAL_STATES[k % len(INITIAL_STATES)], k // len(INITIAL_STATES)
+            state, planner_seed = INITIAL_STATES[k % len(INITIAL_STATES)], seed + k // len(INITIAL_STATES)
             try:
                 if state in flow_errors:
                     raise RuntimeError(f"no flow for initial state {state}: {flow_errors[state]['type']}: "
                                        f"{flow_errors[state]['message']}")
-                res = run_episode(model, state, seed, r=r, max_pushes=max_pushes, observation=observation, flow=flow,
+                res = run_episode(model, state, planner_seed, r=r, max_pushes=max_pushes, observation=observation, flow=flow,
                                   dreamed=flows.get(state), oracle=oracle)
             except Exception as e:  # noqa: BLE001 - trial isolation: recorded, the ablation goes on
-                res = {"initial_state": state, "seed": seed, "success": False, "pushes": 0, "error": _error(e),
+                res = {"initial_state": state, "seed": planner_seed, "success": False, "pushes": 0, "error": _error(e),
                        "observation": observation, "flow": flow, "perception": perception}
             results[name].append({"trial": k, **res})
             if not quiet:
                 what = (f"error {res['error']['type']}: {res['error']['message']}" if "error" in res else
                         f"{'success' if res['success'] else 'fail'} after {res['pushes']} pushes "
                         f"({100 * res['position_error']:.1f} cm, {res['angle_error'] * 57.2958:.1f} deg; stop: {res['stop']})")
-                print(f"{name} trial {k}: state {state} seed {seed} {what}", file=sys.stderr)
+                print(f"{name} trial {k}: state {state} seed {planner_seed} {what}", file=sys.stderr)
             if out:
                 write(False)
     table = write(True)

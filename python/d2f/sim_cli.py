@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from d2f.cli import check_out_dir, check_out_file, finite, seed
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("scene", help="simulation scenes: list them, render a camera view to files")
@@ -17,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     ls.set_defaults(func=run_list)
     r = ssub.add_parser("render", help="render RGB, depth and segmentation of a scene's camera")
     r.add_argument("scene", help="a shipped scene's name (d2f scene list) or a YAML file")
-    r.add_argument("--seed", type=int, default=0, help="seed of the scene's randomisation")
+    r.add_argument("--seed", type=seed, default=0, help="seed of the scene's randomisation")
     r.add_argument("--camera", help="camera name; default: the scene's first camera")
     r.add_argument("--out", required=True, type=Path, help="output folder (created)")
     r.set_defaults(func=run_render)
@@ -25,8 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         description="Writes a scene whose world frame differs from the robot's base frame while the task stays "
                                     "the same relative to the robot (the shipped scenes/frames/*_displaced.yaml are made so).")
     d.add_argument("scene", help="a shipped scene's name or a YAML file (not Push-T)")
-    d.add_argument("--xyz", type=float, nargs=3, default=None, help="translation [m] (default: the shipped 0.3 -0.2 0.1)")
-    d.add_argument("--yaw-deg", type=float, default=None, help="rotation about z [deg] (default: the shipped 30)")
+    d.add_argument("--xyz", type=finite, nargs=3, default=None, help="translation [m] (default: the shipped 0.3 -0.2 0.1)")
+    d.add_argument("--yaw-deg", type=finite, default=None, help="rotation about z [deg] (default: the shipped 30)")
     d.add_argument("--out", required=True, type=Path, help="the YAML file to write")
     d.set_defaults(func=run_displace)
 
@@ -44,14 +46,12 @@ def run_render(args: argparse.Namespace) -> int:
     from d2f._atomic import atomic_path, write_text_atomic
     from d2f.sim._png import write_png
 
-    if args.seed < 0:
-        raise ValueError(f"expected --seed >= 0, got {args.seed}")
+    out: Path = check_out_dir(args.out)
     world = d2f.sim.World.from_scene(args.scene, seed=args.seed)
     if not world.cameras:
         raise ValueError(f"scene {args.scene!r} has no cameras")
     cam = world.camera(args.camera) if args.camera else world.cameras[0]
     view = world.render(cam)
-    out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     write_png(out / "rgb.png", view.rgb)
     depth = np.asarray(view.depth, dtype=np.float32)
@@ -79,6 +79,7 @@ def run_displace(args: argparse.Namespace) -> int:
     from d2f._atomic import write_text_atomic
     from d2f.sim.displace import DISPLACEMENT, displaced_scene, dump
 
+    check_out_file(args.out, suffixes=(".yaml", ".yml", ".json"))
     xyz = DISPLACEMENT["xyz"] if args.xyz is None else args.xyz
     yaw = DISPLACEMENT["yaw"] if args.yaw_deg is None else float(np.radians(args.yaw_deg))
     write_text_atomic(args.out, dump(displaced_scene(args.scene, xyz, yaw), args.scene))

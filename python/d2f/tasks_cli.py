@@ -6,6 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
+from d2f.cli import check_out_dir, count, finite, seed
+
+MAX_FRAMES = 10_000
+MAX_POINTS = 100_000
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from d2f.pusht_cli import add_ablation_arguments
@@ -37,14 +42,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_object_arguments(f)
     f.add_argument("--depth-video", help="a relative depth video of --video (T×H×W .npy), aligned to D0")
     f.add_argument("--robot", default="franka_panda")
-    f.add_argument("--q0", type=float, nargs="+", help="the robot's joint positions at the start [rad] (default: ready)")
+    f.add_argument("--q0", type=finite, nargs="+", help="the robot's joint positions at the start [rad] (default: ready)")
     f.add_argument("--no-hand", action="store_true", help="do not look for the hand (mediapipe) in the video")
-    p.add_argument("--video-generator", choices=["sim", "file"], default="sim")
-    p.add_argument("--video", help="the video for --video-generator file (mp4, folder of frames, .npy)")
+    p.add_argument("--video-generator", choices=["sim", "file"], default=None,
+                   help="where the task's video comes from (default: file with --video, else sim)")
+    p.add_argument("--video", help="the video (mp4, folder of frames, .npy): --video-generator file, or a run from files")
     p.add_argument("--out", required=True, help="output folder")
     g = p.add_argument_group("Push-T (--task push_t; --seed is the scene seed, --frames/--num-points/--steps do not apply)")
     add_ablation_arguments(g, trials=False)
-    g.add_argument("--planner-seed", type=int, default=0, help="the random shooting's seed")
+    g.add_argument("--planner-seed", type=seed, default=0, help="the random shooting's seed")
     p.set_defaults(func=run)
 
     e = sub.add_parser("eval", help="N randomised trials of a task; a table in the paper's shape",
@@ -53,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "--task push_t runs the Push-T dynamics ablation instead (10 fixed initial states x "
                                    "seeds, the paper's protocol; see the Push-T options).")
     e.add_argument("--task", required=True, nargs="+", choices=sorted([*TASKS, "push_t"]))
-    e.add_argument("--trials", type=int, default=10)
+    e.add_argument("--trials", type=count(1, 100_000), default=10)
     _common(e)
     e.add_argument("--out", required=True, help="output folder")
     e.add_argument("--artifacts", action="store_true", help="also write each trial's videos, flow and plan")
@@ -63,27 +69,39 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def add_object_arguments(g) -> None:
     """How the user shows the robot the object: one click, a box, a mask, or a detector."""
-    g.add_argument("--point", type=float, nargs=2, metavar=("U", "V"), help="one pixel on the object (grown over D0)")
-    g.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="a box around the object [px]")
+    g.add_argument("--point", type=finite, nargs=2, metavar=("U", "V"), help="one pixel on the object (grown over D0)")
+    g.add_argument("--box", type=finite, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="a box around the object [px]")
     g.add_argument("--mask", help="the object's mask on I0 (PNG or .npy, nonzero = object)")
     g.add_argument("--localizer", choices=["grounded-sam"], help="Grounding DINO → SAM 2 from --models-dir instead")
     g.add_argument("--models-dir", help="local model weights (see d2f.flow.models)")
 
 
 def _common(p) -> None:
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--frames", type=int, default=40, help="dreamed video length")
-    p.add_argument("--num-points", type=int, default=600, help="flow query points")
-    p.add_argument("--steps", type=int, default=48, help="plan steps")
+    from d2f.plan.align import MAX_STEPS
+
+    p.add_argument("--seed", type=seed, default=0)
+    p.add_argument("--frames", type=count(2, MAX_FRAMES), default=40, help="dreamed video length")
+    p.add_argument("--num-points", type=count(1, MAX_POINTS), default=600, help="flow query points")
+    p.add_argument("--steps", type=count(2, MAX_STEPS), default=48, help="plan steps")
     p.add_argument("--quiet", action="store_true")
+
+
+def _generator(args) -> str:
+    """--video-generator, checked against --video: file needs a video, sim takes none."""
+    gen = getattr(args, "video_generator", None) or ("file" if getattr(args, "video", None) else "sim")
+    if gen == "file" and not args.video:
+        raise ValueError("the 'file' video generator needs --video PATH")
+    if gen == "sim" and getattr(args, "video", None):
+        raise ValueError("--video is read by --video-generator file; the sim generator dreams its own video")
+    if gen == "file" and not Path(args.video).exists():
+        raise FileNotFoundError(f"video not found: {args.video}")
+    return gen
 
 
 def _options(args):
     from d2f.tasks.run import RunOptions
 
-    if args.seed < 0:
-        raise ValueError(f"expected --seed >= 0, got {args.seed}")
-    return RunOptions(generator=getattr(args, "video_generator", "sim"), video=getattr(args, "video", None),
+    return RunOptions(generator=_generator(args), video=getattr(args, "video", None),
                       frames=args.frames, num_points=args.num_points, steps=args.steps, oracle=bool(getattr(args, "oracle", False)),
                       depth=getattr(args, "dream_depth", "auto"), scene=getattr(args, "scene", None),
                       force=bool(getattr(args, "force", False)), dream_failure=getattr(args, "dream_failure", None))
@@ -99,36 +117,40 @@ def verdict(s: dict) -> str:
 def run(args) -> int:
     if args.task is None:
         return run_files_cli(args)
-    given = [n for n in ("rgb", "depth_image", "camera", "point", "box", "mask", "localizer") if getattr(args, n, None) is not None]
+    given = [n for n in ("rgb", "depth_image", "camera", "point", "box", "mask", "localizer", "depth_video", "q0")
+             if getattr(args, n, None) is not None]
     if given:
         raise ValueError(f"--{given[0].replace('_image', '').replace('_', '-')} is for a run from files; it does not combine with --task")
-    from d2f.tasks.run import run_task
-
+    check_out_dir(args.out)
     if args.task == "push_t":
         from d2f.pusht_cli import run_one
 
-        if args.video_generator == "file" and not args.video:
-            raise ValueError("the 'file' video generator needs --video PATH")
+        gen = _generator(args)
         dyn = args.dynamics or ["particle"]
         if len(dyn) != 1:
             raise ValueError(f"d2f run takes one --dynamics model, got {len(dyn)}")
         return run_one(dyn[0], args.seed, planner_seed=args.planner_seed, r=args.r, max_pushes=args.max_pushes,
                        observation=args.observation, flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out,
-                       quiet=args.quiet, video=args.video if args.video_generator == "file" else None, oracle=args.oracle)
+                       quiet=args.quiet, video=args.video if gen == "file" else None, oracle=args.oracle)
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
+    opts = _options(args)
+    from d2f.tasks.run import run_task
+
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
-    s = run_task(args.task, args.seed, args.out, _options(args), log=log)
+    s = run_task(args.task, args.seed, args.out, opts, log=log)
     print(verdict(s))
     print(f"artefacts in {args.out}: " + ", ".join(sorted(p.split("/")[-1] for p in s["artifacts"].values())) + ", summary.json")
     return 0 if s["success"] else 1
 
 
 def evaluate(args) -> int:
-    from d2f.tasks.eval import evaluate_tasks
+    from d2f.cli import SEED_MAX
 
-    if args.trials < 1:
-        raise ValueError(f"expected --trials >= 1, got {args.trials}")
+    if args.seed + args.trials - 1 > SEED_MAX:
+        raise ValueError(f"trial k uses seed --seed + k: expected --seed + --trials - 1 <= {SEED_MAX}, got "
+                         f"{args.seed} + {args.trials} - 1")
+    check_out_dir(args.out)
     if "push_t" in args.task:
         if len(args.task) > 1:
             raise ValueError("--task push_t runs the Push-T dynamics ablation; evaluate it on its own")
@@ -136,7 +158,9 @@ def evaluate(args) -> int:
 
         return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
                             flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet,
-                            oracle=args.oracle)
+                            oracle=args.oracle, seed=args.seed)
+    from d2f.tasks.eval import evaluate_tasks
+
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
     opts = _options(args)
@@ -153,6 +177,12 @@ def run_files_cli(args) -> int:
                                      ("video", args.video)) if v is None]
     if missing:
         raise ValueError(f"a run from files needs {', '.join(missing)} (or --task for a simulated task)")
+    if args.video_generator == "sim":
+        raise ValueError("--video-generator sim dreams a simulated task: it needs --task")
+    for name in ("dream_failure", "scene", "dynamics"):
+        if getattr(args, name, None) is not None:
+            raise ValueError(f"--{name.replace('_', '-')} applies to --task runs only")
+    check_out_dir(args.out)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     s = run_files(rgb=args.rgb, depth=args.depth_image, camera=args.camera, video=args.video, instruction=args.instruction,
                   point=args.point, box=args.box, mask=args.mask, localizer=args.localizer, models_dir=args.models_dir,

@@ -113,8 +113,10 @@ def load_transitions(path) -> tuple[dict, dict]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no transitions file at {path}; make one with `d2f pusht collect`")
-    with np.load(path, allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"])) if "meta" in z else {}
-        if meta.get("format") != FORMAT:
-            raise ValueError(f"{path} is not a {FORMAT} file (format {meta.get('format')!r})")
-        return {k: z[k] for k in z.files if k != "meta"}, meta
+    from d2f._arrays import json_object, read_npz
+
+    z = read_npz(path, f"a {FORMAT} file (.npz)")
+    meta = json_object(z.pop("meta"), path, "transitions") if "meta" in z else {}
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{path} is not a {FORMAT} file (format {meta.get('format')!r})")
+    return z, meta
