@@ -87,7 +87,8 @@ def plan(args) -> int:
     if p.success and args.controller:
         p.save_controller(args.controller, lower=robot.lower, upper=robot.upper)
     print(("PLANNED" if p.success else f"NOT PLANNED ({p.status}: {p.message})") + f": grasp #{gp.index}, {len(p.times)} waypoints, "
-          f"{p.duration:.2f} s; written to {args.out}" + (f" and {args.controller}" if p.success and args.controller else ""))
+          f"{p.duration:.2f} s (from --q0: {p.metadata.get('approach', {}).get('follow_from_s', 0.0):.2f} s of approach and grasp, "
+          f"then the flow); written to {args.out}" + (f" and {args.controller}" if p.success and args.controller else ""))
     return 0 if p.success else 1
 
 

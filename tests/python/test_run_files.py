@@ -63,8 +63,9 @@ def test_run_from_files_plans_without_any_simulator(files, tmp_path):
 
     p = Plan.load(out / "plan.npz")
     assert ctrl.dof == 7 and ctrl.duration == pytest.approx(p.duration, abs=0)
-    q = np.asarray(ctrl.sample(np.linspace(0.0, p.duration, 50))[0])
+    q = np.asarray(ctrl.sample(np.arange(0.0, p.duration, 0.05))[0])
     assert np.isfinite(q).all() and np.abs(np.diff(q, axis=0)).max() < 0.2  # no NaN, no jump
+    np.testing.assert_allclose(q[0], np.array(READY, dtype=float), atol=1e-9)  # it starts at the arm's q0 (issue 14: the approach)
     g = json.loads((out / "grasps.json").read_text())
     assert g["robot"] == "franka_panda" and g["frame"] == "robot_base" and len(g["candidates"]) >= 1
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grasp_window", "hand_contact_frame", "plan_flow", "plan_longest"]
+__all__ = ["grasp_window", "hand_contact_frame", "plan_flow", "plan_longest", "with_approach"]
 
 
 def hand_contact_frame(flow_points, flow_visible, thumb, radius: float = 0.05) -> int | None:
@@ -152,3 +152,78 @@ def rigid_inliers(points: np.ndarray, visible: np.ndarray, *, tol_m: float = 0.0
         inl = np.linalg.norm(a @ R.T + c - b, axis=1) <= tol_m
         out[t, m[~inl]] = False
     return out
+
+
+# minimum-jerk rest-to-rest profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: peak speed 1.875 Δ/T, peak acceleration
+# (10/√3) Δ/T² — the approach's duration is the shortest that keeps both within the scaled limits
+_MINJERK_V, _MINJERK_A = 1.875, 10.0 / np.sqrt(3.0)
+
+
+def _min_jerk(qa: np.ndarray, qb: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float, min_s: float):
+    """(times from 0, waypoints) of a joint-space minimum-jerk move qa → qb, sampled every ≈ ``dt`` s,
+    lasting at least ``min_s``, within ``vmax`` and ``amax`` (per joint)."""
+    d = np.abs(qb - qa)
+    T = max(min_s, float(np.max(_MINJERK_V * d / vmax)), float(np.sqrt(np.max(_MINJERK_A * d / amax))))
+    n = max(2, int(np.ceil(T / dt)) + 1)
+    tau = np.linspace(0.0, 1.0, n)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    return tau * T, qa[None] + s[:, None] * (qb - qa)[None]
+
+
+def with_approach(robot, plan, q0, via=(), *, speed: float = 0.3, acceleration_limits=None, dwell_s: float = 1.0,
+                  tol: float = 1e-6, dt: float = 0.02):
+    """``plan`` (a `d2f.plan.Plan` that starts at its first waypoint, e.g. the grasp configuration) made
+    to start at the arm's current configuration ``q0``: joint-space minimum-jerk moves q0 → each of
+    ``via`` (the pre-grasp) → the plan's first waypoint, timed within ``speed`` × the velocity and
+    acceleration limits, a rest of ``dwell_s`` there (the gripper closes), then the plan unchanged
+    (its times shifted; knots every ``dt`` s). A plan that already starts within ``tol`` [rad] of q0 is returned as it is.
+    ``metadata["approach"]`` records the segments' times, so an executor knows when to close the
+    gripper. Never a jump: the returned plan's first waypoint is q0 (issue 14)."""
+    from d2f import robots
+    from d2f.plan import Plan
+
+    q0 = np.asarray(q0, dtype=np.float64)
+    start = np.asarray(plan.waypoints[0])
+    if q0.shape != start.shape or not np.isfinite(q0).all():
+        raise ValueError(f"expected q0 with {start.size} finite values, got {np.ravel(q0).tolist()}")
+    if np.max(np.abs(q0 - start)) <= tol:
+        return plan
+    if acceleration_limits is None:
+        acceleration_limits = robots.limits("franka_panda")["acceleration"]
+    vmax = np.asarray(robot.velocity_limits, dtype=np.float64) * speed
+    amax = np.asarray(acceleration_limits, dtype=np.float64) * speed
+    times, qs, marks, t = [0.0], [q0], [], 0.0
+    for qb in [*(np.asarray(v, dtype=np.float64) for v in via), start]:
+        if np.max(np.abs(qb - qs[-1])) <= tol:
+            continue
+        ts, seg = _min_jerk(qs[-1], qb, vmax, amax, dt, min_s=0.5)
+        times += list(t + ts[1:])
+        qs += list(seg[1:])
+        t = times[-1]
+        marks.append(round(t, 6))
+    # at rest at the plan's start while the gripper closes, then the plan. The sampler is one C² spline
+    # through all knots; where the pieces meet (rest → the plan's start, whose q̈ ≠ 0) it cannot follow a
+    # jump in q̈ exactly, so every piece is given knots every ``dt`` s: the spline then departs from the
+    # pieces only over a few ``dt`` near the joins (the plan's own waypoints stay knots, at their times).
+    k = max(2, int(np.ceil(dwell_s / dt)))
+    times += list(t + np.linspace(0.0, dwell_s, k + 1)[1:])
+    qs += [start] * k
+    t_follow = times[-1]
+    pt = np.asarray(plan.times, dtype=np.float64) - plan.times[0]
+    grid = np.union1d(pt, np.arange(0.0, pt[-1], dt))
+    grid = grid[np.r_[True, np.diff(grid) > 1e-3]]  # no knots closer than 1 ms
+    fq, _, _ = plan.sample(grid + plan.times[0])
+    times = np.r_[times, t_follow + grid[1:]]
+    qs = np.vstack([np.asarray(qs), fq[1:]])
+    tcp = np.stack([robot.fk(q) for q in qs])
+    n_pre = len(times) - (len(grid) - 1)
+    meta = dict(plan.metadata)
+    t_follow = float(t_follow)
+    meta["approach"] = {"from_q0": np.round(q0, 6).tolist(), "waypoints": int(n_pre),
+                        "segment_ends_s": [float(m) for m in marks], "grasp_at_s": round(t_follow - dwell_s, 6),
+                        "close_gripper_s": [round(t_follow - dwell_s, 6), round(t_follow, 6)],
+                        "follow_from_s": round(t_follow, 6),
+                        "how": "joint-space minimum-jerk moves q0 -> pre-grasp -> grasp within "
+                               f"{speed} x the velocity and acceleration limits, then a {dwell_s} s rest"}
+    return Plan(times=times, waypoints=qs, tcp_poses=tcp, joint_names=list(plan.joint_names), status=plan.status,
+                message=plan.message, optimisation=plan.optimisation, metadata=meta)

@@ -45,8 +45,10 @@ def _q0(robot, q0) -> np.ndarray:
 
 @dataclass
 class GraspPlan:
-    """A plan (`d2f.plan.Plan`, from ``q_grasp``) and how to get there: the grasp tried (index into the
-    grasp set), its pre-grasp configuration ``q_pre`` (10 cm back along the approach) and ``q_grasp``."""
+    """A plan (`d2f.plan.Plan`) from the arm's current configuration q0: the approach q0 → ``q_pre``
+    (10 cm back along the grasp's approach) → ``q_grasp``, a rest while the gripper closes, then the
+    flow-following motion (`d2f.pipeline.plan.with_approach`; ``plan.metadata["approach"]`` has the
+    times); and the grasp tried (index into the grasp set)."""
 
     plan: object
     index: int
@@ -62,7 +64,8 @@ class GraspPlan:
 def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float = 0.3, max_evaluations: int | None = None):
     """The first grasp in ``grasps.order`` (either finger order) whose pre-grasp and grasp have IK
     solutions from ``q0`` and whose flow-following plan is ``ok``; else the best failed attempt.
-    Returns a `GraspPlan`, or None when no grasp in the order is reachable."""
+    Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when no grasp
+    in the order is reachable."""
     from d2f.pipeline.grasp import flipped
     from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_longest, rigid_inliers
 
@@ -95,8 +98,18 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
             if best is None or cost < best[0]:
                 best = (cost, GraspPlan(p, int(gi), np.asarray(r_pre.q), np.asarray(r_g.q), (int(t0), int(t1))))
             if p.success and err < 0.01:
-                return best[1]
-    return None if best is None else best[1]
+                break
+        else:
+            continue
+        break
+    if best is None:
+        return None
+    gp = best[1]
+    from d2f.pipeline.plan import with_approach
+
+    # the plan starts where the arm is, never with a jump (issue 14)
+    gp.plan = with_approach(robot, gp.plan, q0, via=(gp.q_pre,), speed=speed)
+    return gp
 
 
 def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, box=None, mask=None,
