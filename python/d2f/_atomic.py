@@ -14,7 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "write_bytes_atomic", "write_text_atomic", "file_mode"]
+__all__ = ["atomic_path", "write_bytes_atomic", "write_text_atomic", "file_mode", "probe_folder"]
 
 
 def _umask() -> int:
@@ -68,6 +68,24 @@ def _prepare(path: Path) -> None:
         raise ValueError(f"cannot write {path}: a part of {parent} is a file, not a folder") from None
     except OSError as e:
         raise ValueError(f"cannot create the folder {parent}: {e.strerror or e}") from None
+
+
+def probe_folder(folder: str | os.PathLike, what: str = "output") -> None:
+    """ValueError unless a file can be created in ``folder``, or, where it does not exist yet, in its
+    nearest existing ancestor (which must be a folder): a command checks its outputs so before any work.
+    Creates nothing that stays."""
+    folder = Path(folder)
+    probe = folder
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ValueError(f"{what} {folder}: {probe} is a file, not a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".d2f-probe-", dir=probe)
+    except OSError as e:
+        raise ValueError(f"{what} {folder}: cannot write in {probe} ({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 @contextmanager

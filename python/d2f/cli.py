@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
-import tempfile
 import traceback
 from pathlib import Path
 
@@ -86,19 +84,9 @@ def positive(text: str) -> float:
 
 def _probe_folder(folder: Path, what: str) -> None:
     """ValueError unless a file can be created in ``folder`` (or in its nearest existing ancestor)."""
-    probe = folder
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if not probe.is_dir():
-        raise ValueError(f"{what} {folder}: {probe} is a file, not a folder")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".d2f-probe-", dir=probe)
-    except OSError as e:
-        raise ValueError(f"{what} {folder}: cannot write in {probe} ({e.strerror or e})") from None
-    os.close(fd)
-    os.unlink(tmp)
+    from d2f._atomic import probe_folder
+
+    probe_folder(folder, what)
 
 
 def check_out_dir(path, what: str = "--out") -> Path:
