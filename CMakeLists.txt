@@ -17,6 +17,22 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Sanitizers for the C++ tests (`make sanitize`, presets asan and tsan in CMakePresets.json):
+# "address" = ASan + UBSan (every UB check, none recovers), "thread" = TSan. In its own build tree.
+set(D2F_SANITIZE "" CACHE STRING "Sanitizers: '' (none), 'address' (ASan+UBSan) or 'thread' (TSan)")
+set_property(CACHE D2F_SANITIZE PROPERTY STRINGS "" address thread)
+if(D2F_SANITIZE STREQUAL "address")
+  set(D2F_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+elseif(D2F_SANITIZE STREQUAL "thread")
+  set(D2F_SANITIZER_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
+elseif(NOT D2F_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "D2F_SANITIZE must be '', 'address' or 'thread', got '${D2F_SANITIZE}'")
+endif()
+if(D2F_SANITIZER_FLAGS)
+  add_compile_options(${D2F_SANITIZER_FLAGS})
+  add_link_options(${D2F_SANITIZER_FLAGS})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(D2fDependencies)
 

@@ -9,7 +9,7 @@ PY     := $(VENV)/bin/python
 BUILD  := build
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all demo test build bootstrap venv bench clean distclean
+.PHONY: all demo test build bootstrap venv bench clean distclean sanitize
 
 all: build
 
@@ -52,6 +52,17 @@ bench: build
 	$(PY) bench/flow.py
 	$(PY) bench/push_t.py
 	$(PY) bench/run_task.py
+
+# The C++ tests under sanitizers, each in a build tree of its own (CMakePresets.json): ASan + UBSan
+# over the whole ctest suite (build-asan), TSan over the multithreaded code — the controller's plan
+# slot and the renderer's worker thread (build-tsan). Any report fails the run.
+sanitize: bootstrap
+	cmake --preset asan > /dev/null
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) cmake --build --preset asan
+	ctest --preset asan -j $(JOBS)
+	cmake --preset tsan > /dev/null
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) cmake --build --preset tsan
+	ctest --preset tsan -j $(JOBS)
 
 clean:
 	rm -rf $(BUILD)

@@ -1,6 +1,12 @@
 # d2f_control: the dependency-free part of the engine that a real-time controller links — errors,
 # the joint-trajectory sampler and the C face (d2f/control.h). Built twice from the same sources: a
 # static library inside d2f_core, and a shared one installed as d2f::control (find_package(d2f)).
+# Every C++ source of the engine, its bindings and its tests sees Eigen through one configuration
+# (src/core/eigen_checks.hpp: EIGEN_RUNTIME_NO_MALLOC with its assertion live in Release), forced in
+# ahead of any Eigen header so that all of them agree (one definition of Eigen's inline functions).
+set(D2F_EIGEN_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/eigen_checks.hpp)
+set(D2F_EIGEN_CHECKS_OPTION "$<$<COMPILE_LANGUAGE:CXX>:SHELL:-include ${D2F_EIGEN_CHECKS}>")
+
 set(D2F_CONTROL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/core/error.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/spline/joint_trajectory.cpp
@@ -16,6 +22,11 @@ foreach(kind STATIC SHARED)
     $<INSTALL_INTERFACE:include>)
   target_link_libraries(${name} PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic)
+  if(kind STREQUAL STATIC)
+    target_compile_options(${name} PUBLIC $<BUILD_INTERFACE:${D2F_EIGEN_CHECKS_OPTION}>)
+  else()
+    target_compile_options(${name} PRIVATE ${D2F_EIGEN_CHECKS_OPTION})
+  endif()
 endforeach()
 set_target_properties(d2f_control_shared PROPERTIES OUTPUT_NAME d2f_control EXPORT_NAME control
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

@@ -4,7 +4,12 @@
 // the real robot's controller would send, and command the simulated arm (Bullet's effort-limited
 // joint motors track the same sample). Halfway, a replanning "thread" hands the loop a return plan.
 //
+// A plan must start where the arm is: one that starts farther than kStartTolerance from the arm's
+// configuration is refused with its status (d2f_trajectory_check_start), never executed as a jump.
+// The default run shows that refusal too, on a plan built 0.5 rad away.
+//
 // Usage: example_controller_loop [plan.d2ftraj]   (default: a plan built here from waypoints)
+// Exit status: 0 success, 1 tracking failed or an unsafe tick, 2 the plan was refused.
 #include <d2f/control.h>
 #include <d2f/sim/world.hpp>
 
@@ -39,7 +44,36 @@ int main(int argc, char** argv) {
   }
   if (first == nullptr) {
     std::fprintf(stderr, "cannot get a plan: %s (%s)\n", err.message, d2f_status_name(err.status));
-    return 1;
+    return 2;
+  }
+  // The plan must start at the arm (within kStartTolerance on every joint).
+  constexpr double kStartTolerance = 0.05;  // [rad]
+  auto refuses = [&](const d2f_trajectory* plan) {
+    double worst = 0.0;
+    const d2f_status s = d2f_trajectory_check_start(plan, start.data(), kStartTolerance, &worst);
+    if (s != D2F_OK) {
+      std::fprintf(stderr, "plan refused: %s, it starts %.3f rad from the arm (tolerance %.3f rad)\n", d2f_status_name(s),
+                   worst, kStartTolerance);
+    }
+    return s != D2F_OK;
+  };
+  if (refuses(first)) {
+    d2f_trajectory_free(first);
+    return 2;
+  }
+  if (argc <= 1) {  // show the refusal: the same motion, starting 0.5 rad away on joint 4
+    std::vector<double> away(start.data(), start.data() + kN);
+    away[3] += 0.5;
+    for (int j = 0; j < kN; ++j) away.push_back(start[j] + 0.1);
+    d2f_trajectory* far = d2f_trajectory_from_waypoints(2, kN, away.data(), vmax, amax, lower, upper, &err);
+    double worst = 0.0;
+    const d2f_status s = far == nullptr ? err.status : d2f_trajectory_check_start(far, start.data(), kStartTolerance, &worst);
+    d2f_trajectory_free(far);
+    if (s != D2F_ERR_START) {
+      std::fprintf(stderr, "a plan starting 0.5 rad away was not refused (%s)\n", d2f_status_name(s));
+      return 1;
+    }
+    std::printf("refused a plan starting %.2f rad from the arm: %s\n", worst, d2f_status_name(s));
   }
   const double duration = d2f_trajectory_duration(first);
   d2f_slot* slot = d2f_slot_create();
@@ -62,7 +96,14 @@ int main(int argc, char** argv) {
       double back[2 * kN];
       d2f_trajectory_sample(d2f_slot_active(slot), 1e9, back, nullptr, nullptr);
       std::copy(start.data(), start.data() + kN, back + kN);
-      d2f_slot_publish(slot, d2f_trajectory_from_waypoints(2, kN, back, vmax, amax, lower, upper, nullptr));
+      d2f_trajectory* ret = d2f_trajectory_from_waypoints(2, kN, back, vmax, amax, lower, upper, nullptr);
+      const Eigen::VectorXd q_now = world.robot_q();
+      if (ret == nullptr || d2f_trajectory_check_start(ret, q_now.data(), kStartTolerance, nullptr) != D2F_OK) {
+        std::fprintf(stderr, "the return plan does not start at the arm: refused\n");
+        d2f_trajectory_free(ret);
+        return 2;
+      }
+      d2f_slot_publish(slot, ret);
       replanned = true;
     }
     const Eigen::VectorXd q = world.robot_q(), qd = world.robot_qd();

@@ -5,12 +5,15 @@
 #include <d2f/kin/robot_model.hpp>
 #include <pybind11/numpy.h>
 
+#include "convert.hpp"
+
 #include <vector>
 
 namespace d2f::bindings {
-/// (K, 4, 4) float array → K poses, with a ValueError naming `name` for any other shape.
-std::vector<kin::Pose> poses_from_array(const pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>& a,
-                                        const char* name);
+/// (K, 4, 4) real array → K poses, with a ValueError naming `name` for any other shape or dtype.
+std::vector<kin::Pose> poses_from_array(pybind11::handle a, const char* name);
+/// A real array-like of `n` values (check_real_array), with a ValueError naming `name` otherwise.
+Eigen::VectorXd vector_from(pybind11::handle v, Eigen::Index n, const char* name);
 /// K poses → a (K, 4, 4) float64 array.
 pybind11::array_t<double> poses_to_array(const std::vector<kin::Pose>& poses);
 

@@ -23,8 +23,11 @@ void bind_cloud(py::module_& m) {
         },
         py::arg("points"), py::arg("voxel"), py::arg("seed") = 0,
         "Indices of one random point per occupied cube of side voxel [m] (paper: 1.5 cm), ascending.");
-  m.def("crop_box", &cloud::crop_box, py::arg("points"), py::arg("lower"), py::arg("upper"),
-        "Indices of the points inside the box [lower, upper].");
+  m.def("crop_box",
+        [](const PointsRef& points, const py::object& lower, const py::object& upper) {
+          return cloud::crop_box(points, vector_from(lower, 3, "lower"), vector_from(upper, 3, "upper"));
+        },
+        py::arg("points"), py::arg("lower"), py::arg("upper"), "Indices of the points inside the box [lower, upper].");
   m.def("knn",
         [](const PointsRef& points, const PointsRef& queries, int k) {
           Eigen::MatrixXi idx;
@@ -38,8 +41,13 @@ void bind_cloud(py::module_& m) {
         py::arg("points"), py::arg("queries"), py::arg("k"), "(indices, distances), each (Q, k), nearest first.");
   m.def("remove_outliers", &cloud::remove_outliers, py::arg("points"), py::arg("k") = 20, py::arg("std_ratio") = 2.0,
         py::call_guard<py::gil_scoped_release>(), "Indices kept by statistical outlier removal.");
-  m.def("estimate_normals", &cloud::estimate_normals, py::arg("points"), py::arg("k"), py::arg("viewpoint"),
-        py::call_guard<py::gil_scoped_release>(), "(N, 3) unit normals by PCA over k neighbours, facing viewpoint.");
+  m.def("estimate_normals",
+        [](const PointsRef& points, int k, const py::object& viewpoint) {
+          const Eigen::Vector3d v = vector_from(viewpoint, 3, "viewpoint");
+          py::gil_scoped_release release;
+          return cloud::estimate_normals(points, k, v);
+        },
+        py::arg("points"), py::arg("k"), py::arg("viewpoint"), "(N, 3) unit normals by PCA over k neighbours, facing viewpoint.");
 
   py::class_<cloud::PlaneFit>(m, "PlaneFit", "A plane normal . p + offset = 0 and its inliers; no plane: inliers empty.")
       .def_readonly("normal", &cloud::PlaneFit::normal, "(3) unit normal; zero when no plane was found")
@@ -57,9 +65,15 @@ void bind_cloud(py::module_& m) {
                std::to_string(f.normal.z()) + "], offset=" + std::to_string(f.offset) +
                ", inliers=" + std::to_string(f.inliers.size()) + ", rms=" + std::to_string(f.rms) + ")";
       });
-  m.def("fit_plane", &cloud::fit_plane, py::arg("points"), py::arg("distance_threshold"), py::arg("max_iterations"),
-        py::arg("seed"), py::arg("axis") = Eigen::Vector3d::Zero().eval(), py::arg("max_angle") = 0.0,
-        py::call_guard<py::gil_scoped_release>(),
+  m.def("fit_plane",
+        [](const PointsRef& points, double distance_threshold, int max_iterations, std::uint64_t seed,
+           const py::object& axis, double max_angle) {
+          const Eigen::Vector3d a = vector_from(axis, 3, "axis");
+          py::gil_scoped_release release;
+          return cloud::fit_plane(points, distance_threshold, max_iterations, seed, a, max_angle);
+        },
+        py::arg("points"), py::arg("distance_threshold"), py::arg("max_iterations"), py::arg("seed"),
+        py::arg("axis") = Eigen::Vector3d::Zero().eval(), py::arg("max_angle") = 0.0,
         "RANSAC plane (PCL), refit by least squares on its inliers; with a non-zero axis only normals within "
         "max_angle [rad] of +-axis. Deterministic for a seed.");
 
@@ -92,8 +106,14 @@ void bind_cloud(py::module_& m) {
       .def_readwrite("solid_below_surface", &cloud::GraspOptions::solid_below_surface)
       .def_readwrite("min_separation", &cloud::GraspOptions::min_separation)
       .def_readwrite("seed", &cloud::GraspOptions::seed);
-  m.def("grasp_candidates", &cloud::grasp_candidates, py::arg("points"), py::arg("normals"), py::arg("camera_position"),
-        py::arg("obstacles"), py::arg("options"), py::call_guard<py::gil_scoped_release>(),
+  m.def("grasp_candidates",
+        [](const PointsRef& points, const PointsRef& normals, const py::object& camera_position, const PointsRef& obstacles,
+           const cloud::GraspOptions& options) {
+          const Eigen::Vector3d camera = vector_from(camera_position, 3, "camera_position");
+          py::gil_scoped_release release;
+          return cloud::grasp_candidates(points, normals, camera, obstacles, options);
+        },
+        py::arg("points"), py::arg("normals"), py::arg("camera_position"), py::arg("obstacles"), py::arg("options"),
         "Parallel-jaw candidates, up to options.per_view from the camera's view and from straight down.");
 }
 

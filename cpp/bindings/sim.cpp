@@ -30,6 +30,13 @@ Pose to_pose4(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* name) {
   return m;
 }
 
+Eigen::Matrix3d to_mat3(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* name) {
+  if (m.rows() != 3 || m.cols() != 3)
+    throw std::invalid_argument(std::string("expected ") + name + " of shape (3, 3), got (" + std::to_string(m.rows()) + ", " +
+                                std::to_string(m.cols()) + ")");
+  return m;
+}
+
 Eigen::Vector3d to_vec3(const VectorRef& v, const char* name) {
   if (v.size() != 3) throw std::invalid_argument(std::string("expected ") + name + " with 3 values, got " + std::to_string(v.size()));
   return v;
@@ -52,12 +59,12 @@ void bind_sim(py::module_& parent) {
   py::module_ m = parent.def_submodule("sim", "Bullet simulation: scenes, the Franka, grasping, pushing, RGB-D cameras.");
 
   py::class_<Camera>(m, "Camera", "A pinhole camera: OpenCV convention, K 3x3, T_robot_cam camera -> robot base.")
-      .def(py::init([](int width, int height, const Eigen::Matrix3d& K, const Eigen::Ref<const Eigen::MatrixXd>& T_robot_cam,
+      .def(py::init([](int width, int height, const Eigen::Ref<const Eigen::MatrixXd>& K, const Eigen::Ref<const Eigen::MatrixXd>& T_robot_cam,
                        const std::string& name, double near, double far) {
              Camera c;
              c.width = width;
              c.height = height;
-             c.K = K;
+             c.K = to_mat3(K, "K");
              c.T_robot_cam = to_pose4(T_robot_cam, "T_robot_cam");
              c.name = name;
              c.near = near;
@@ -69,8 +76,13 @@ void bind_sim(py::module_& parent) {
       .def_readwrite("name", &Camera::name)
       .def_readwrite("width", &Camera::width)
       .def_readwrite("height", &Camera::height)
-      .def_readwrite("K", &Camera::K, "3x3 intrinsics")
-      .def_readwrite("T_robot_cam", &Camera::T_robot_cam, "4x4 camera -> robot base")
+      .def_property(
+          "K", [](const Camera& c) { return c.K; },
+          [](Camera& c, const Eigen::Ref<const Eigen::MatrixXd>& K) { c.K = to_mat3(K, "K"); }, "3x3 intrinsics")
+      .def_property(
+          "T_robot_cam", [](const Camera& c) { return c.T_robot_cam; },
+          [](Camera& c, const Eigen::Ref<const Eigen::MatrixXd>& T) { c.T_robot_cam = to_pose4(T, "T_robot_cam"); },
+          "4x4 camera -> robot base")
       .def_readwrite("near", &Camera::near, "[m]")
       .def_readwrite("far", &Camera::far, "[m]")
       .def("__repr__", [](const Camera& c) {
@@ -174,8 +186,8 @@ void bind_sim(py::module_& parent) {
       .def("robot_link_pose", &World::robot_link_pose, py::arg("link"))
       .def("set_robot_q", &World::set_robot_q, py::arg("q"), "Reset the arm at rest (setup, not an action).")
       .def("set_robot_targets",
-           [](World& w, const VectorRef& q, const std::optional<Eigen::VectorXd>& qd) {
-             w.set_robot_targets(q, qd ? *qd : Eigen::VectorXd::Zero(q.size()));
+           [](World& w, const VectorRef& q, const py::object& qd) {
+             w.set_robot_targets(q, qd.is_none() ? Eigen::VectorXd::Zero(q.size()) : vector_from(qd, q.size(), "qd"));
            },
            py::arg("q"), py::arg("qd") = py::none(),
            "Set the arm's joint-motor targets (q (7) clamped into the limits, qd (7) or zeros), held by step().")

@@ -16,9 +16,9 @@ namespace py = pybind11;
 
 namespace d2f::bindings {
 
-std::vector<kin::Pose> poses_from_array(const py::array_t<double, py::array::c_style | py::array::forcecast>& a,
-                                        const char* name) {
-  if (a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4) {
+std::vector<kin::Pose> poses_from_array(py::handle obj, const char* name) {
+  const auto a = real_array<double>(obj, 3, 3, name);
+  if (a.shape(1) != 4 || a.shape(2) != 4) {
     throw std::invalid_argument(std::string("expected ") + name + " of shape (K, 4, 4), got ndim " +
                                 std::to_string(a.ndim()));
   }
@@ -26,6 +26,15 @@ std::vector<kin::Pose> poses_from_array(const py::array_t<double, py::array::c_s
   const double* p = a.data();
   for (size_t k = 0; k < out.size(); ++k) out[k] = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(p + 16 * k);
   return out;
+}
+
+Eigen::VectorXd vector_from(py::handle obj, Eigen::Index n, const char* name) {
+  const auto a = real_array<double>(obj, 1, 1, name);
+  if (a.shape(0) != n) {
+    throw std::invalid_argument(std::string("expected ") + name + " with " + std::to_string(n) + " values, got " +
+                                std::to_string(a.shape(0)));
+  }
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), n);
 }
 
 py::array_t<double> poses_to_array(const std::vector<kin::Pose>& poses) {
@@ -45,9 +54,7 @@ void bind_spline(py::module_& m) {
   py::class_<PoseSpline>(m, "PoseSpline",
                          "Interpolating cubic B-spline through K poses (positions + sign-aligned quaternions), "
                          "u in [0, 1] uniform over the keyframes.")
-      .def(py::init([](const py::array_t<double, py::array::c_style | py::array::forcecast>& poses) {
-             return PoseSpline(poses_from_array(poses, "poses"));
-           }),
+      .def(py::init([](const py::object& poses) { return PoseSpline(poses_from_array(poses, "poses")); }),
            py::arg("poses"))
       .def_property_readonly("keyframes", &PoseSpline::keyframes)
       .def("evaluate", &PoseSpline::evaluate, py::arg("u"), "4x4 pose at u (clamped into [0, 1]).");
@@ -98,7 +105,6 @@ void bind_spline(py::module_& m) {
           "limit_ratios",
           [](const JointTrajectory& t, const Eigen::Ref<const Eigen::VectorXd>& v,
              const Eigen::Ref<const Eigen::VectorXd>& a) {
-            if (v.size() != t.dof() || a.size() != t.dof()) throw std::invalid_argument("limits must have N values");
             double rv, ra;
             t.limit_ratios(v, a, &rv, &ra);
             return py::make_tuple(rv, ra);

@@ -45,8 +45,12 @@ void bind_traj(py::module_& m) {
       .def_readwrite("w_m", &RigidGraspOptions::w_m, "manipulability weight (paper: 0.01)")
       .def_readwrite("rotation_weight", &RigidGraspOptions::rotation_weight, "rho: weight of theta^2 in C_s")
       .def_readwrite("joint_limit_margin", &RigidGraspOptions::joint_limit_margin, "[rad]")
-      .def_readwrite("workspace_lower", &RigidGraspOptions::workspace_lower, "(3) [m]")
-      .def_readwrite("workspace_upper", &RigidGraspOptions::workspace_upper, "(3) [m]")
+      .def_property(
+          "workspace_lower", [](const RigidGraspOptions& o) { return o.workspace_lower; },
+          [](RigidGraspOptions& o, const py::object& v) { o.workspace_lower = vector_from(v, 3, "workspace_lower"); }, "(3) [m]")
+      .def_property(
+          "workspace_upper", [](const RigidGraspOptions& o) { return o.workspace_upper; },
+          [](RigidGraspOptions& o, const py::object& v) { o.workspace_upper = vector_from(v, 3, "workspace_upper"); }, "(3) [m]")
       .def_readwrite("manipulability", &RigidGraspOptions::manipulability)
       .def_readwrite("manipulability_epsilon", &RigidGraspOptions::manipulability_epsilon)
       .def_readwrite("hard_joint_limits", &RigidGraspOptions::hard_joint_limits)
@@ -81,15 +85,12 @@ void bind_traj(py::module_& m) {
   m.def(
       "optimize_rigid_grasp",
       [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
-         const Eigen::Ref<const PointRows>& points_tcp,
-         const py::array_t<double, py::array::c_style | py::array::forcecast>& target,
-         const py::array_t<bool, py::array::c_style | py::array::forcecast>& visible,
+         const Eigen::Ref<const PointRows>& points_tcp, const py::object& target_in, const py::object& visible_in,
          const RigidGraspOptions& options) {
-        if (target.ndim() != 3 || target.shape(2) != 3) {
-          throw std::invalid_argument("expected target of shape (H, n, 3), got ndim " + std::to_string(target.ndim()));
-        }
-        if (visible.ndim() != 2) {
-          throw std::invalid_argument("expected visible of shape (H, n), got ndim " + std::to_string(visible.ndim()));
+        const auto target = real_array<double>(target_in, 3, 3, "target");
+        const auto visible = real_array<bool>(visible_in, 2, 2, "visible");
+        if (target.shape(2) != 3) {
+          throw std::invalid_argument("expected target of shape (H, n, 3), got last dimension " + std::to_string(target.shape(2)));
         }
         const Eigen::Map<const PointRows> tg(target.data(), target.shape(0) * target.shape(1), 3);
         const Eigen::Map<const VisibleMask> vis(visible.data(), visible.shape(0), visible.shape(1));
@@ -113,7 +114,13 @@ void bind_traj(py::module_& m) {
   py::class_<JointPlanOptions>(m, "JointPlanOptions", "Settings of make_joint_plan.")
       .def(py::init<>())
       .def_readwrite("resample", &JointPlanOptions::resample)
-      .def_readwrite("acceleration_limits", &JointPlanOptions::acceleration_limits, "(N) [rad/s^2]")
+      .def_property(
+          "acceleration_limits", [](const JointPlanOptions& o) { return o.acceleration_limits; },
+          [](JointPlanOptions& o, const py::object& v) {
+            const auto a = real_array<double>(v, 1, 1, "acceleration_limits");
+            o.acceleration_limits = Eigen::Map<const Eigen::VectorXd>(a.data(), a.shape(0));
+          },
+          "(N) [rad/s^2]")
       .def_readwrite("velocity_scale", &JointPlanOptions::velocity_scale)
       .def_readwrite("acceleration_scale", &JointPlanOptions::acceleration_scale)
       .def_readwrite("ik", &JointPlanOptions::ik)
@@ -131,8 +138,7 @@ void bind_traj(py::module_& m) {
 
   m.def(
       "make_joint_plan",
-      [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0,
-         const py::array_t<double, py::array::c_style | py::array::forcecast>& tcp_poses,
+      [](const kin::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q0, const py::object& tcp_poses,
          const JointPlanOptions& options, const Eigen::Ref<const Eigen::MatrixXd>& path) {
         const auto poses = poses_from_array(tcp_poses, "tcp_poses");
         py::gil_scoped_release release;

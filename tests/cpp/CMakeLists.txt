@@ -13,13 +13,13 @@ function(d2f_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-d2f_add_test(test_kin kin/test_robot_model.cpp kin/test_ik.cpp kin/test_errors.cpp)
+d2f_add_test(test_kin kin/test_robot_model.cpp kin/test_ik.cpp kin/test_errors.cpp kin/test_hardening.cpp)
 # The allocation test replaces the global operator new, so it lives in a binary of its own.
 d2f_add_test(test_kin_alloc kin/test_no_alloc.cpp)
 d2f_add_test(test_traj traj/test_rigid_grasp.cpp)
 d2f_add_test(test_spline spline/test_spline.cpp)
 d2f_add_test(test_traj_alloc traj/test_no_alloc.cpp)
-d2f_add_test(test_sim sim/test_scene.cpp sim/test_physics.cpp sim/test_render.cpp)
+d2f_add_test(test_sim sim/test_scene.cpp sim/test_physics.cpp sim/test_render.cpp sim/test_sim_hardening.cpp)
 target_compile_definitions(test_sim PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes")
 # The sim allocation test also hooks Bullet's aligned allocator, so it sees Bullet's headers.
 d2f_add_test(test_sim_alloc sim/test_no_alloc.cpp)
@@ -27,6 +27,6 @@ target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE
 target_include_directories(test_sim_alloc SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 # Control: the C face (its binary counts allocations), and an out-of-tree consumer of the installed package.
 d2f_add_test(test_control control/test_control.cpp)
-d2f_add_test(test_cloud cloud/test_cloud.cpp)
+d2f_add_test(test_cloud cloud/test_cloud.cpp cloud/test_cloud_hardening.cpp)
 add_test(NAME control.find_package_consumer
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR})

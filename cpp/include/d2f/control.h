@@ -26,6 +26,12 @@ extern "C" {
 
 /** Most joints a trajectory or an impedance law may have. */
 #define D2F_MAX_DOF 16
+/** Shortest time step between waypoints [s]. */
+#define D2F_MIN_TIME_STEP 1e-6
+/** Largest |time| of a waypoint [s]. */
+#define D2F_MAX_TIME 1e7
+/** Largest |position| of a waypoint or limit [rad or m]. */
+#define D2F_MAX_POSITION 1e6
 
 /** Outcome of a call. 0 is success, > 0 success with a remark, < 0 an error (outputs untouched). */
 typedef enum d2f_status {
@@ -38,7 +44,8 @@ typedef enum d2f_status {
   D2F_ERR_FORMAT = -5,     /**< a file is not a d2f trajectory, is truncated or corrupt */
   D2F_ERR_STALE = -6,      /**< the watchdog expired: no fresh command in time */
   D2F_ERR_INVALID = -7,    /**< any other invalid argument (times not increasing, bad limits, ...) */
-  D2F_ERR_BUSY = -8        /**< the slot's previous plan has not been collected yet */
+  D2F_ERR_BUSY = -8,       /**< the slot's previous plan has not been collected yet */
+  D2F_ERR_START = -9       /**< the plan starts farther than the tolerance from the arm's configuration */
 } d2f_status;
 
 /** A human-readable reason for a failed load/build/save. */
@@ -60,7 +67,10 @@ typedef struct d2f_trajectory d2f_trajectory;
 d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err);
 
 /** Builds a trajectory through `count` waypoints at the given `times` (strictly increasing) with
- *  position limits `lower`/`upper` (dof each; NULL for none). Returns NULL on failure. */
+ *  position limits `lower`/`upper` (dof each; NULL for none). Refuses non-finite values, time steps
+ *  below D2F_MIN_TIME_STEP, |times| above D2F_MAX_TIME, |positions| above D2F_MAX_POSITION, and a
+ *  spline whose coefficients are not finite (checked once here, so sampling stays finite). Returns
+ *  NULL on failure. */
 d2f_trajectory* d2f_trajectory_from_arrays(size_t count, size_t dof, const double* times, const double* positions,
                                            const double* lower, const double* upper, d2f_error* err);
 
@@ -77,9 +87,18 @@ d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f
 
 /** Samples position, velocity and acceleration at time t [s] into arrays of dof doubles (any output
  *  may be NULL). Before the start / after the end it holds the end point at rest. Positions are
- *  clamped to the limits (then D2F_CLAMPED). Errors: NULL trajectory, t not finite. */
+ *  clamped to the limits (then D2F_CLAMPED). Never returns success with a non-finite output (then
+ *  D2F_ERR_NOT_FINITE, outputs untouched). Errors: NULL trajectory, t not finite. */
 d2f_status d2f_trajectory_sample(const d2f_trajectory* traj, double t, double* q_out, double* qd_out,
                                  double* qdd_out);
+
+/** Checks that the plan starts where the arm is: D2F_OK when every joint of the plan's first sample
+ *  (clamped to the limits, as d2f_trajectory_sample gives it) is within `tolerance` [rad] of `q`
+ *  (dof doubles), D2F_ERR_START when one is farther — refuse such a plan, or it is executed as a
+ *  jump. Errors: NULL pointers, non-finite q, tolerance negative or not finite (D2F_ERR_INVALID).
+ *  If `worst` is not NULL it receives the largest |q_plan − q| [rad] (also on D2F_ERR_START).
+ *  Allocation-free; call it when a plan is loaded or switched to. */
+d2f_status d2f_trajectory_check_start(const d2f_trajectory* traj, const double* q, double tolerance, double* worst);
 
 /** Duration [s] (NaN for a NULL trajectory). */
 double d2f_trajectory_duration(const d2f_trajectory* traj);
@@ -95,12 +114,14 @@ typedef struct d2f_impedance {
   size_t dof;
   double stiffness[D2F_MAX_DOF];      /**< K [N·m/rad], ≥ 0 */
   double damping[D2F_MAX_DOF];        /**< D [N·m·s/rad], ≥ 0 */
-  double torque_limit[D2F_MAX_DOF];   /**< |tau| ≤ this [N·m], > 0 */
-  double velocity_limit[D2F_MAX_DOF]; /**< |qd_d| is clamped to this [rad/s], > 0 */
+  double torque_limit[D2F_MAX_DOF];   /**< |tau| ≤ this [N·m], finite and > 0 */
+  double velocity_limit[D2F_MAX_DOF]; /**< |qd_d| is clamped to this [rad/s], finite and > 0 */
 } d2f_impedance;
 
 /** Computes tau (dof doubles) from the state (q, qd) and the command (q_d, qd_d). Returns D2F_CLAMPED
- *  when a velocity or torque clamp acted; errors for NULL pointers, NaN/inf inputs, bad gains. */
+ *  when a velocity or torque clamp acted; errors for NULL pointers, NaN/inf inputs, bad gains
+ *  (negative or non-finite gains, limits not finite and > 0: D2F_ERR_INVALID), and a torque that
+ *  is not finite (D2F_ERR_NOT_FINITE); outputs are untouched on error. */
 d2f_status d2f_impedance_torque(const d2f_impedance* gains, const double* q, const double* qd, const double* q_d,
                                 const double* qd_d, double* tau_out);
 

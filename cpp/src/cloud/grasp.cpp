@@ -23,6 +23,7 @@
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 namespace d2f::cloud {
 namespace {
@@ -96,9 +97,13 @@ class HeightMap {
   }
 
  private:
-  static std::int64_t pack(std::int64_t x, std::int64_t y) { return (x << 32) ^ (y & 0xFFFFFFFF); }
+  // Cell indices are bounded by kMaxCoordinate / cell (< 2^31), so 32 bits each hold them exactly;
+  // shifted as unsigned (a left shift of a negative int64 is undefined in C++17).
+  static std::uint64_t pack(std::int64_t x, std::int64_t y) {
+    return (static_cast<std::uint64_t>(x) << 32) ^ (static_cast<std::uint64_t>(y) & 0xFFFFFFFFull);
+  }
   double cell_;
-  std::unordered_map<std::int64_t, double> top_;
+  std::unordered_map<std::uint64_t, double> top_;
 };
 
 // The observed points as occupied voxels (each point splatted to its 3×3×3 neighbourhood): the
@@ -107,23 +112,35 @@ class VoxelShell {
  public:
   VoxelShell(const Eigen::Ref<const Points>& pts, double cell) : cell_(cell) {
     for (Eigen::Index i = 0; i < pts.rows(); ++i) {
-      const Eigen::Vector3i c = (pts.row(i).transpose() / cell_).array().floor().cast<int>();
+      const Eigen::Vector3d p = pts.row(i).transpose();
+      const Cell c = cell_of(p);
       for (int dx = -1; dx <= 1; ++dx)
         for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) cells_.insert(pack(c + Eigen::Vector3i(dx, dy, dz)));
+          for (int dz = -1; dz <= 1; ++dz) cells_.insert(pack(Cell{c.x + dx, c.y + dy, c.z + dz}));
     }
   }
-  bool occupied(const Eigen::Vector3d& f) const {
-    return cells_.count(pack((f / cell_).array().floor().cast<int>())) > 0;
-  }
+  bool occupied(const Eigen::Vector3d& f) const { return cells_.count(pack(cell_of(f))) > 0; }
 
  private:
-  static std::int64_t pack(const Eigen::Vector3i& c) {
-    return (static_cast<std::int64_t>(c.x() & 0x1FFFFF) << 42) | (static_cast<std::int64_t>(c.y() & 0x1FFFFF) << 21) |
-           static_cast<std::int64_t>(c.z() & 0x1FFFFF);
+  struct Cell {
+    std::int64_t x, y, z;
+  };
+  // Indices within ±2^31 (points within kMaxCoordinate, hand boxes within metres of them): 21 bits
+  // each would alias cells 2^21 apart, so the key keeps 32 bits of x and y and hashes in z.
+  Cell cell_of(const Eigen::Vector3d& f) const {
+    return Cell{static_cast<std::int64_t>(std::floor(f.x() / cell_)), static_cast<std::int64_t>(std::floor(f.y() / cell_)),
+                static_cast<std::int64_t>(std::floor(f.z() / cell_))};
   }
+  static std::pair<std::uint64_t, std::int64_t> pack(const Cell& c) {
+    return {(static_cast<std::uint64_t>(c.x) << 32) ^ (static_cast<std::uint64_t>(c.y) & 0xFFFFFFFFull), c.z};
+  }
+  struct PairHash {
+    std::size_t operator()(const std::pair<std::uint64_t, std::int64_t>& k) const {
+      return std::hash<std::uint64_t>()(k.first * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(k.second));
+    }
+  };
   double cell_;
-  std::unordered_set<std::int64_t> cells_;
+  std::unordered_set<std::pair<std::uint64_t, std::int64_t>, PairHash> cells_;
 };
 
 bool enters_solid(const std::array<Box, 3>& boxes, const Eigen::Matrix3d& r, const Eigen::Vector3d& c,
@@ -155,13 +172,39 @@ void validate(const Eigen::Ref<const Points>& points, const Eigen::Ref<const Poi
     throw std::invalid_argument("grasp_candidates: " + std::to_string(normals.rows()) + " normals for " +
                                 std::to_string(points.rows()) + " points");
   }
-  check_finite(points, "points");
+  check_points(points, "points");
   check_finite(normals, "normals");
-  check_finite(obstacles, "obstacles");
-  check_finite(camera, "camera_position");
-  if (o.per_view < 0 || o.seeds < 1 || !(o.max_width > 0) || !(o.clearance >= 0) || !(o.friction_cone > 0) ||
-      !(o.finger_length > 0) || !(o.min_separation >= 0)) {
-    throw std::invalid_argument("grasp_candidates: invalid GraspOptions (counts >= 0, sizes > 0)");
+  check_points(obstacles, "obstacles");
+  check_points(camera.transpose(), "camera_position");
+  if (o.per_view < 0 || o.seeds < 1 || o.collision_tolerance < 0) {
+    throw std::invalid_argument("grasp_candidates: GraspOptions needs per_view >= 0, seeds >= 1, collision_tolerance >= 0");
+  }
+  // Every hand size and distance: finite, and > 0 (sizes) or >= 0 (margins). A hand size of 0 made
+  // the contact slopes 0/0 and the scores NaN.
+  const std::pair<const char*, double> positive[] = {
+      {"max_width", o.max_width},         {"finger_length", o.finger_length}, {"finger_thickness", o.finger_thickness},
+      {"finger_breadth", o.finger_breadth}, {"palm_depth", o.palm_depth},     {"palm_width", o.palm_width},
+      {"palm_breadth", o.palm_breadth},   {"friction_cone", o.friction_cone}};
+  for (const auto& [name, v] : positive) {
+    if (!(v > 0.0) || !std::isfinite(v) || v > kMaxCoordinate) {
+      throw std::invalid_argument(std::string("grasp_candidates: GraspOptions.") + name + " must be finite and > 0, got " +
+                                  std::to_string(v));
+    }
+  }
+  const std::pair<const char*, double> margins[] = {
+      {"clearance", o.clearance}, {"table_clearance", o.table_clearance}, {"min_separation", o.min_separation}};
+  for (const auto& [name, v] : margins) {
+    if (!(v >= 0.0) || !std::isfinite(v) || v > kMaxCoordinate) {
+      throw std::invalid_argument(std::string("grasp_candidates: GraspOptions.") + name + " must be finite and >= 0, got " +
+                                  std::to_string(v));
+    }
+  }
+  if (!std::isfinite(o.table_height)) {
+    throw std::invalid_argument("grasp_candidates: GraspOptions.table_height must be finite, got " + std::to_string(o.table_height));
+  }
+  if (o.friction_cone >= M_PI / 2) {
+    throw std::invalid_argument("grasp_candidates: GraspOptions.friction_cone must lie in (0, pi/2), got " +
+                                std::to_string(o.friction_cone));
   }
 }
 

@@ -69,7 +69,7 @@ template <typename T>
 PlaneFit fit_plane(const Eigen::Ref<const Points>& points, double distance_threshold, int max_iterations,
                    std::uint64_t seed, const Eigen::Vector3d& axis, double max_angle) {
   if (points.rows() < 3) reject("expected points with at least 3 rows", points.rows());
-  check_finite(points, "points");
+  check_points(points, "points");
   if (!(distance_threshold > 0.0) || !std::isfinite(distance_threshold)) {
     reject("distance_threshold must be finite and > 0 [m]", distance_threshold);
   }

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -79,6 +80,14 @@ d2f_trajectory* make(d2f::spline::JointTrajectory spline, std::size_t dof, const
       delete t;
       return nullptr;
     }
+    // ±inf means "no limit"; a finite limit must lie within the position bound.
+    if ((std::isfinite(t->lower[j]) && std::abs(t->lower[j]) > D2F_MAX_POSITION) ||
+        (std::isfinite(t->upper[j]) && std::abs(t->upper[j]) > D2F_MAX_POSITION) || t->lower[j] == INFINITY ||
+        t->upper[j] == -INFINITY) {
+      set_error(err, D2F_ERR_INVALID, "joint " + std::to_string(j) + ": a position limit is beyond |limit| <= 1e6 (use +-inf for none)");
+      delete t;
+      return nullptr;
+    }
   }
   if (err != nullptr) set_error(err, D2F_OK, "");
   return t;
@@ -109,6 +118,7 @@ const char* d2f_status_name(d2f_status status) {
     case D2F_ERR_STALE: return "D2F_ERR_STALE";
     case D2F_ERR_INVALID: return "D2F_ERR_INVALID";
     case D2F_ERR_BUSY: return "D2F_ERR_BUSY";
+    case D2F_ERR_START: return "D2F_ERR_START";
   }
   return "D2F_UNKNOWN_STATUS";
 }
@@ -120,10 +130,18 @@ d2f_trajectory* d2f_trajectory_from_arrays(size_t count, size_t dof, const doubl
     return nullptr;
   }
   if (!check_sizes(count, dof, err)) return nullptr;
+  if (count > (std::size_t{1} << 24)) {
+    set_error(err, D2F_ERR_SIZE, "too many waypoints: " + std::to_string(count) + " (at most 16777216)");
+    return nullptr;
+  }
   if (!all_finite(times, count) || !all_finite(positions, count * dof)) {
     set_error(err, D2F_ERR_NOT_FINITE, "times and positions must be finite");
     return nullptr;
   }
+  static_assert(D2F_MIN_TIME_STEP == d2f::spline::JointTrajectory::kMinTimeStep &&
+                    D2F_MAX_TIME == d2f::spline::JointTrajectory::kMaxTime &&
+                    D2F_MAX_POSITION == d2f::spline::JointTrajectory::kMaxPosition,
+                "control.h states the spline's bounds");
   try {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     const Eigen::Map<const Eigen::VectorXd> t(times, static_cast<Eigen::Index>(count));
@@ -145,6 +163,14 @@ d2f_trajectory* d2f_trajectory_from_waypoints(size_t count, size_t dof, const do
     return nullptr;
   }
   if (!check_sizes(count, dof, err)) return nullptr;
+  if (count > (std::size_t{1} << 24)) {
+    set_error(err, D2F_ERR_SIZE, "too many waypoints: " + std::to_string(count) + " (at most 16777216)");
+    return nullptr;
+  }
+  if (!all_finite(positions, count * dof) || !all_finite(velocity_limits, dof) || !all_finite(acceleration_limits, dof)) {
+    set_error(err, D2F_ERR_NOT_FINITE, "positions and the velocity/acceleration limits must be finite");
+    return nullptr;
+  }
   try {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     const Eigen::Map<const RowMajor> q(positions, static_cast<Eigen::Index>(count), static_cast<Eigen::Index>(dof));
@@ -267,22 +293,40 @@ d2f_status d2f_trajectory_sample(const d2f_trajectory* traj, double t, double* q
                                  double* qdd_out) {
   if (traj == nullptr) return D2F_ERR_NULL;
   if (!std::isfinite(t)) return D2F_ERR_NOT_FINITE;
-  double q[D2F_MAX_DOF];
-  if (!traj->spline.sample(t, q, qd_out, qdd_out)) return D2F_ERR_INVALID;
+  double q[D2F_MAX_DOF], qd[D2F_MAX_DOF], qdd[D2F_MAX_DOF];
+  if (!traj->spline.sample(t, q, qd, qdd)) return D2F_ERR_NOT_FINITE;
   d2f_status status = D2F_OK;
   const int dof = traj->spline.dof();
   for (int j = 0; j < dof; ++j) {
-    double v = q[j];
-    if (v < traj->lower[j]) {
-      v = traj->lower[j];
+    // A NaN fails both comparisons of a clamp: refuse it first (the spline's checks rule it out).
+    if (!std::isfinite(q[j]) || !std::isfinite(qd[j]) || !std::isfinite(qdd[j])) return D2F_ERR_NOT_FINITE;
+    if (q[j] < traj->lower[j]) {
+      q[j] = traj->lower[j];
       status = D2F_CLAMPED;
-    } else if (v > traj->upper[j]) {
-      v = traj->upper[j];
+    } else if (q[j] > traj->upper[j]) {
+      q[j] = traj->upper[j];
       status = D2F_CLAMPED;
     }
-    if (q_out != nullptr) q_out[j] = v;
   }
+  const std::size_t bytes = static_cast<std::size_t>(dof) * sizeof(double);
+  if (q_out != nullptr) std::memcpy(q_out, q, bytes);
+  if (qd_out != nullptr) std::memcpy(qd_out, qd, bytes);
+  if (qdd_out != nullptr) std::memcpy(qdd_out, qdd, bytes);
   return status;
+}
+
+d2f_status d2f_trajectory_check_start(const d2f_trajectory* traj, const double* q, double tolerance, double* worst) {
+  if (traj == nullptr || q == nullptr) return D2F_ERR_NULL;
+  if (!std::isfinite(tolerance) || !(tolerance >= 0.0)) return D2F_ERR_INVALID;
+  const int dof = traj->spline.dof();
+  if (!all_finite(q, static_cast<std::size_t>(dof))) return D2F_ERR_NOT_FINITE;
+  double start[D2F_MAX_DOF];
+  const d2f_status s = d2f_trajectory_sample(traj, traj->spline.times()[0], start, nullptr, nullptr);
+  if (s < 0) return s;
+  double far = 0.0;
+  for (int j = 0; j < dof; ++j) far = std::max(far, std::abs(start[j] - q[j]));
+  if (worst != nullptr) *worst = far;
+  return far > tolerance ? D2F_ERR_START : D2F_OK;
 }
 
 double d2f_trajectory_duration(const d2f_trajectory* traj) {
@@ -306,8 +350,10 @@ d2f_status d2f_impedance_torque(const d2f_impedance* g, const double* q, const d
     if (!std::isfinite(q[j]) || !std::isfinite(qd[j]) || !std::isfinite(q_d[j]) || !std::isfinite(qd_d[j])) {
       return D2F_ERR_NOT_FINITE;
     }
+    // A clamp at inf (or NaN) clamps nothing: every gain and limit must be finite.
     if (!(g->stiffness[j] >= 0) || !(g->damping[j] >= 0) || !(g->torque_limit[j] > 0) || !(g->velocity_limit[j] > 0) ||
-        !std::isfinite(g->stiffness[j]) || !std::isfinite(g->damping[j])) {
+        !std::isfinite(g->stiffness[j]) || !std::isfinite(g->damping[j]) || !std::isfinite(g->torque_limit[j]) ||
+        !std::isfinite(g->velocity_limit[j])) {
       return D2F_ERR_INVALID;
     }
   }
@@ -324,6 +370,7 @@ d2f_status d2f_impedance_torque(const d2f_impedance* g, const double* q, const d
       t = std::copysign(g->torque_limit[j], t);
       status = D2F_CLAMPED;
     }
+    if (!std::isfinite(t)) return D2F_ERR_NOT_FINITE;  // inf · 0 of huge errors: no torque to send
     tau[j] = t;
   }
   std::memcpy(tau_out, tau, n * sizeof(double));

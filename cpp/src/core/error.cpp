@@ -1,6 +1,7 @@
 #include <d2f/core/check.hpp>
 #include <d2f/core/error.hpp>
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -12,6 +13,13 @@ void demand_failed(const char* condition, const char* file, int line, const char
   std::fprintf(stderr, "d2f: internal invariant failed: %s (%s) at %s:%d\n", condition, message, file, line);
   std::abort();
 }
+
+namespace {
+std::atomic<long> g_eigen_forbidden_mallocs{0};
+}  // namespace
+
+void eigen_malloc_forbidden() noexcept { g_eigen_forbidden_mallocs.fetch_add(1, std::memory_order_relaxed); }
+long eigen_forbidden_mallocs() noexcept { return g_eigen_forbidden_mallocs.load(std::memory_order_relaxed); }
 
 void throw_size_mismatch(const char* name, Eigen::Index expected, Eigen::Index got) {
   std::ostringstream os;

@@ -6,6 +6,8 @@
 #include <d2f/core/error.hpp>
 #include <d2f/kin/robot_model.hpp>
 
+#include "urdf_checks.hpp"
+
 #include <console_bridge/console.h>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -55,6 +57,7 @@ std::mutex& console_mutex() {
 
 urdf::ModelInterfaceSharedPtr parse_urdf(const std::string& xml, const std::string& origin) {
   if (xml.find_first_not_of(" \t\r\n") == std::string::npos) invalid("malformed URDF (" + origin + "): the text is empty");
+  detail::check_urdf_text(xml, origin);
   CollectingHandler handler;
   urdf::ModelInterfaceSharedPtr model;
   {
@@ -73,6 +76,7 @@ urdf::ModelInterfaceSharedPtr parse_urdf(const std::string& xml, const std::stri
   }
   // KDL cannot give the root link an inertia and kdl_parser warns about it on stderr for every load;
   // inertia plays no part in kinematics, so the root's is dropped from our private copy.
+  detail::check_urdf_model(*model, origin);
   if (model->root_link_) model->root_link_->inertial.reset();
   return model;
 }
@@ -267,8 +271,8 @@ std::unique_ptr<RobotModel::Impl> build(const urdf::ModelInterface& urdf, const 
           lo = uj->limits->lower;
           hi = uj->limits->upper;
         }
-        if (uj->limits->velocity > 0) vel = uj->limits->velocity;
-        if (uj->limits->effort > 0) eff = uj->limits->effort;
+        vel = uj->limits->velocity;  // > 0 and finite (check_urdf_model)
+        eff = uj->limits->effort;
       } else if (uj->type != urdf::Joint::CONTINUOUS) {
         invalid("joint '" + uj->name + "' in URDF (" + origin + ") has no <limit> element");
       }

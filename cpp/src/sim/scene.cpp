@@ -605,6 +605,90 @@ Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Ei
   return T;
 }
 
+namespace {
+
+std::string number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void check_length(double v, const std::string& where, const char* what) {
+  if (!(v > 0.0) || !(v <= kMaxSceneLength)) {
+    throw std::invalid_argument(where + ": " + what + " " + number(v) + " m must lie in (0, " + number(kMaxSceneLength) + "] m");
+  }
+}
+
+void check_position(const Pose& pose, const std::string& where) {
+  if (!pose.allFinite()) throw std::invalid_argument(where + ": the pose is not finite");
+  const double far = pose.block<3, 1>(0, 3).cwiseAbs().maxCoeff();
+  if (far > kMaxScenePosition) {
+    throw std::invalid_argument(where + ": the pose's translation " + number(far) + " m is beyond " +
+                                number(kMaxScenePosition) + " m");
+  }
+}
+
+void check_mass(double m, const std::string& where) {
+  if (!(m >= kMinSceneMass && m <= kMaxSceneMass)) {
+    throw std::invalid_argument(where + ": mass " + number(m) + " kg must lie in [" + number(kMinSceneMass) + ", " +
+                                number(kMaxSceneMass) + "] kg");
+  }
+}
+
+void check_shapes(const std::vector<Shape>& shapes, const std::string& owner) {
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    const Shape& s = shapes[i];
+    const std::string where = owner + " shape " + std::to_string(i);
+    switch (s.type) {
+      case ShapeType::kBox:
+        for (int c = 0; c < 3; ++c) check_length(s.size[c], where, "box size");
+        break;
+      case ShapeType::kCylinder:
+      case ShapeType::kCapsule:
+        check_length(s.radius, where, "radius");
+        check_length(s.length, where, "length");
+        break;
+      case ShapeType::kSphere:
+        check_length(s.radius, where, "radius");
+        break;
+      case ShapeType::kMesh:
+        for (int c = 0; c < 3; ++c) {
+          if (!(s.mesh_scale[c] > 0.0) || !(s.mesh_scale[c] <= 1e3)) {
+            throw std::invalid_argument(where + ": mesh scale " + number(s.mesh_scale[c]) + " must lie in (0, 1000]");
+          }
+        }
+        break;
+    }
+    check_position(s.pose, where);
+  }
+}
+
+}  // namespace
+
+void check_scene(const Scene& scene) {
+  if (!(scene.physics.timestep > 0.0 && scene.physics.timestep <= 0.1)) {
+    throw std::invalid_argument("scene physics timestep " + number(scene.physics.timestep) + " s must lie in (0, 0.1] s");
+  }
+  for (const Body& b : scene.bodies) {
+    const std::string where = "body '" + b.name + "'";
+    if (!b.is_static) check_mass(b.mass, where);
+    check_shapes(b.shapes, where);
+    check_position(b.pose, where);
+  }
+  for (const Articulation& a : scene.articulations) {
+    const std::string where = "articulation '" + a.name + "'";
+    if (!a.fixed_base) check_mass(a.base_mass, where + " base");
+    check_shapes(a.base_shapes, where + " base");
+    check_position(a.pose, where);
+    for (const Link& l : a.links) {
+      check_mass(l.mass, where + " link '" + l.name + "'");
+      check_shapes(l.shapes, where + " link '" + l.name + "'");
+      check_position(l.joint.origin, where + " link '" + l.name + "' joint origin");
+    }
+  }
+  if (scene.robot.present) check_position(scene.robot.base_pose, "robot base");
+}
+
 Scene parse_scene(const std::string& yaml, const std::string& base_dir, const SceneOptions& options) {
   YAML::Node root;
   try {
@@ -612,7 +696,9 @@ Scene parse_scene(const std::string& yaml, const std::string& base_dir, const Sc
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(std::string("scene is not valid YAML: ") + e.what());
   }
-  return parse_root(root, Context{fs::path(base_dir), options});
+  Scene scene = parse_root(root, Context{fs::path(base_dir), options});
+  check_scene(scene);
+  return scene;
 }
 
 Scene load_scene_file(const std::string& path, const SceneOptions& options) {

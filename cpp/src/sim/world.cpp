@@ -11,6 +11,7 @@
 #include <d2f/kin/robot_model.hpp>
 #include <d2f/sim/world.hpp>
 
+#include "../kin/urdf_checks.hpp"
 #include "internal.hpp"
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
@@ -246,6 +247,7 @@ struct World::Impl {
 
   // FNV-1a over the structure that fixes the state layout: labels, articulations' links, robot, pusher.
   mutable std::uint64_t layout_hash = 0;
+  void check_state_values(const std::vector<double>& v) const;
   std::uint64_t layout() const {
     if (layout_hash != 0) return layout_hash;
     std::uint64_t h = 1469598103934665603ull;
@@ -683,12 +685,15 @@ void World::Impl::build_robot(const RobotSpec& spec) {
   std::stringstream ss;
   ss << in.rdbuf();
   urdf::ModelInterfaceSharedPtr model;
+  const std::string text = ss.str();
+  kin::detail::check_urdf_text(text, "file '" + spec.urdf + "'");
   try {
-    model = urdf::parseURDF(ss.str());
+    model = urdf::parseURDF(text);
   } catch (const std::exception& e) {
     invalid("robot URDF \"" + spec.urdf + "\" is malformed: " + e.what());
   }
   if (!model || !model->getRoot()) invalid("robot URDF \"" + spec.urdf + "\" is malformed");
+  kin::detail::check_urdf_model(*model, "file '" + spec.urdf + "'");
 
   auto pose_of = [](const urdf::Pose& p) {
     Pose T = Pose::Identity();
@@ -835,8 +840,10 @@ World& World::operator=(World&&) noexcept = default;
 World::~World() = default;
 
 World World::from_scene(const Scene& scene_template, std::uint64_t seed) {
+  check_scene(scene_template);
   auto impl = std::make_unique<Impl>();
   impl->scene = sample_scene(scene_template, seed);
+  check_scene(impl->scene);  // the drawn poses too
   Impl& w = *impl;
   for (const Body& b : w.scene.bodies) w.build_body(b);
   for (const Articulation& a : w.scene.articulations) w.build_articulation(a);
@@ -1274,9 +1281,19 @@ RgbdImage World::render(const Camera& camera) const {
 void World::render(const Camera& camera, RgbdImage& out) const {
   if (camera.width < 1 || camera.height < 1 || camera.width > 8192 || camera.height > 8192)
     invalid("camera size must be in [1, 8192], got " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
-  if (!camera.K.allFinite() || !(camera.K(0, 0) > 0) || !(camera.K(1, 1) > 0)) invalid("camera K must be finite with fx, fy > 0");
+  // K = [[fx, s, cx], [0, fy, cy], [0, 0, 1]]: anything else is singular or not a pinhole; the
+  // rasteriser works in float, so every entry stays far inside float's range.
+  const Eigen::Matrix3d& K = camera.K;
+  if (!K.allFinite() || !(K(0, 0) >= 1e-3 && K(0, 0) <= 1e7) || !(K(1, 1) >= 1e-3 && K(1, 1) <= 1e7) ||
+      std::abs(K(0, 1)) > 1e7 || std::abs(K(0, 2)) > 1e7 || std::abs(K(1, 2)) > 1e7 || K(1, 0) != 0.0 || K(2, 0) != 0.0 ||
+      K(2, 1) != 0.0 || K(2, 2) != 1.0) {
+    std::ostringstream os;
+    os << "camera K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy in [1e-3, 1e7] and |s|, |cx|, |cy| <= 1e7, got "
+       << K.format(Eigen::IOFormat(Eigen::StreamPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]"));
+    invalid(os.str());
+  }
   check_pose(camera.T_robot_cam, "T_robot_cam");
-  if (!(camera.near > 0 && camera.far > camera.near)) invalid("camera needs 0 < near < far");
+  if (!(camera.near > 0 && camera.far > camera.near && camera.far <= 1e4)) invalid("camera needs 0 < near < far <= 1e4 m");
   Impl& w = *impl_;
   for (std::size_t i = 0; i < w.parts.size(); ++i) w.part_poses[i] = w.part_pose(static_cast<int>(i));
   // Cameras are placed in the robot frame; the renderer works in the world frame.
@@ -1359,6 +1376,73 @@ WorldState World::save_state() const {
   return s;
 }
 
+// A state's values must be ones the world can hold, whatever their source (a state built by hand with
+// layout 0 is not fingerprinted): a step count that is an integer, rotations that are rotations,
+// positions, velocities and gains within physical bounds, flags that are 0 or 1.
+void World::Impl::check_state_values(const std::vector<double>& v) const {
+  constexpr double kMaxPosition = 1e4, kMaxSpeed = 1e4, kMaxGain = 1e9;
+  std::size_t k = 0;
+  auto bad = [&](std::size_t i, const std::string& what) {
+    std::ostringstream os;
+    os << "restore_state: value " << i << " (" << what << ") is " << v[i];
+    invalid(os.str());
+  };
+  auto within = [&](double bound, const char* what) {
+    if (std::abs(v[k]) > bound) bad(k, std::string(what) + ", |x| must be <= " + std::to_string(bound));
+    ++k;
+  };
+  if (v[0] != std::floor(v[0]) || v[0] < 0.0 || v[0] > 2147483647.0) bad(0, "the step count, an integer in [0, 2^31)");
+  k = 1;
+  auto tf = [&]() {
+    for (int c = 0; c < 3; ++c) within(kMaxPosition, "a position [m]");
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = v[k + i];
+    if ((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || r.determinant() < 0.0) {
+      bad(k, "the first entry of a rotation matrix that is not a rotation");
+    }
+    k += 9;
+  };
+  auto vel = [&]() {
+    for (int c = 0; c < 3; ++c) within(kMaxSpeed, "a velocity");
+  };
+  auto flag = [&](const char* what) {
+    if (v[k] != 0.0 && v[k] != 1.0) bad(k, std::string(what) + ", 0 or 1");
+    ++k;
+  };
+  auto mb = [&](const btMultiBody& body) {
+    tf();
+    vel();
+    vel();
+    for (int i = 0; i < body.getNumLinks(); ++i) {
+      within(kMaxPosition, "a joint position");
+      within(kMaxSpeed, "a joint velocity");
+    }
+  };
+  for (std::size_t b = 0; b < rigid.size(); ++b) {
+    tf();
+    vel();
+    vel();
+  }
+  for (const auto& a : arts) mb(*a.mb);
+  if (robot) {
+    mb(*robot->body.mb);
+    for (int i = 0; i < 14; ++i) within(kMaxPosition, "a joint target");
+    for (int i = 0; i < 2; ++i) {
+      if (!(v[k] >= 0.0 && v[k] <= kMaxGain)) bad(k, "a gain, in [0, 1e9]");
+      ++k;
+    }
+    flag("the finger force mode");
+    within(1.0, "the finger target [m]");
+    if (!(v[k] >= 0.0 && v[k] <= 1e4)) bad(k, "the finger force [N], in [0, 1e4]");
+    ++k;
+  }
+  if (pusher) {
+    tf();
+    flag("the pusher's parked flag");
+  }
+  D2F_DEMAND(k == v.size(), "restore_state: the state checks and the layout disagree");
+}
+
 void World::restore_state(const WorldState& s) {
   Impl& w = *impl_;
   if (s.layout != 0 && s.layout != w.layout())
@@ -1370,6 +1454,8 @@ void World::restore_state(const WorldState& s) {
             std::to_string(probe.values.size()) + " (a state from another scene?)");
   for (std::size_t i = 0; i < s.values.size(); ++i)
     if (!std::isfinite(s.values[i])) invalid("restore_state: value " + std::to_string(i) + " is not finite");
+  if (!std::isfinite(s.time) || s.time < 0.0) invalid("restore_state: time must be finite and >= 0");
+  w.check_state_values(s.values);
   std::size_t k = 0;
   const std::vector<double>& v = s.values;
   auto get_tf = [&v, &k]() {

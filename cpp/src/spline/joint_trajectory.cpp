@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,21 @@ void segment_extrema(double h, double y0, double y1, double m0, double m1, doubl
   *amax = std::max(std::abs(m0), std::abs(m1));
 }
 
+[[noreturn]] void invalid(const std::string& message) { throw std::invalid_argument(message); }
+
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void check_limits(const Eigen::Ref<const Eigen::VectorXd>& limits, Eigen::Index n, const char* name) {
+  check_finite_vector(limits, n, name);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (!(limits[j] > 0.0)) invalid(std::string(name) + " must be > 0, but entry " + std::to_string(j) + " is " + num(limits[j]));
+  }
+}
+
 }  // namespace
 
 JointTrajectory::JointTrajectory(const Eigen::Ref<const Eigen::VectorXd>& times,
@@ -37,13 +53,42 @@ JointTrajectory::JointTrajectory(const Eigen::Ref<const Eigen::VectorXd>& times,
   if (q_.cols() == 0) throw std::invalid_argument("JointTrajectory: waypoints have no joints");
   check_finite(t_, "times");
   check_finite(q_, "waypoints");
+  for (Eigen::Index k = 0; k < t_.size(); ++k) {
+    if (std::abs(t_[k]) > kMaxTime) {
+      invalid("JointTrajectory: times[" + std::to_string(k) + "] is " + num(t_[k]) + ", beyond the bound |t| <= " + num(kMaxTime) + " s");
+    }
+  }
   for (Eigen::Index k = 1; k < t_.size(); ++k) {
     if (!(t_[k] > t_[k - 1])) {
-      throw std::invalid_argument("JointTrajectory: times must increase strictly, but times[" + std::to_string(k) +
-                                  "] <= times[" + std::to_string(k - 1) + "]");
+      invalid("JointTrajectory: times must increase strictly, but times[" + std::to_string(k) + "] <= times[" +
+              std::to_string(k - 1) + "]");
+    }
+    if (t_[k] - t_[k - 1] < kMinTimeStep) {
+      invalid("JointTrajectory: time step " + std::to_string(k - 1) + " is " + num(t_[k] - t_[k - 1]) +
+              " s, below the minimum " + num(kMinTimeStep) + " s");
+    }
+  }
+  for (Eigen::Index r = 0; r < q_.rows(); ++r) {
+    for (Eigen::Index c = 0; c < q_.cols(); ++c) {
+      if (std::abs(q_(r, c)) > kMaxPosition) {
+        invalid("JointTrajectory: waypoint " + std::to_string(r) + ", joint " + std::to_string(c) + " is " + num(q_(r, c)) +
+                ", beyond the bound |q| <= " + num(kMaxPosition));
+      }
     }
   }
   solve();
+  // The coefficients, once: every segment's largest |q̇| and |q̈| must be finite, so that sampling
+  // can never produce a non-finite value.
+  for (Eigen::Index i = 0; i + 1 < t_.size(); ++i) {
+    for (Eigen::Index j = 0; j < q_.cols(); ++j) {
+      double v, a;
+      segment_extrema(t_[i + 1] - t_[i], q_(i, j), q_(i + 1, j), m_(i, j), m_(i + 1, j), &v, &a);
+      if (!std::isfinite(v) || !std::isfinite(a)) {
+        invalid("JointTrajectory: the spline through these waypoints is not finite on segment " + std::to_string(i) +
+                ", joint " + std::to_string(j));
+      }
+    }
+  }
 }
 
 void JointTrajectory::solve() {
@@ -90,12 +135,22 @@ bool JointTrajectory::sample(double t, double* q, double* qd, double* qdd) const
   }
   const Eigen::Index i = std::upper_bound(t_.data(), t_.data() + k, t) - t_.data() - 1;
   const double h = t_[i + 1] - t_[i], tau = t - t_[i], r = h - tau;
-  for (int j = 0; j < n; ++j) {
-    const double m0 = m_(i, j), m1 = m_(i + 1, j), y0 = q_(i, j), y1 = q_(i + 1, j);
-    const double a = y0 / h - m0 * h / 6.0, b = y1 / h - m1 * h / 6.0;
-    if (q) q[j] = m0 * r * r * r / (6 * h) + m1 * tau * tau * tau / (6 * h) + a * r + b * tau;
-    if (qd) qd[j] = -m0 * r * r / (2 * h) + m1 * tau * tau / (2 * h) - a + b;
-    if (qdd) qdd[j] = m0 * r / h + m1 * tau / h;
+  // Evaluate every joint first; write nothing unless all values are finite.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int j = 0; j < n; ++j) {
+      const double m0 = m_(i, j), m1 = m_(i + 1, j), y0 = q_(i, j), y1 = q_(i + 1, j);
+      const double a = y0 / h - m0 * h / 6.0, b = y1 / h - m1 * h / 6.0;
+      const double vq = m0 * r * r * r / (6 * h) + m1 * tau * tau * tau / (6 * h) + a * r + b * tau;
+      const double vqd = -m0 * r * r / (2 * h) + m1 * tau * tau / (2 * h) - a + b;
+      const double vqdd = m0 * r / h + m1 * tau / h;
+      if (pass == 0) {
+        if (!std::isfinite(vq) || !std::isfinite(vqd) || !std::isfinite(vqdd)) return false;
+        continue;
+      }
+      if (q) q[j] = vq;
+      if (qd) qd[j] = vqd;
+      if (qdd) qdd[j] = vqdd;
+    }
   }
   return true;
 }
@@ -103,6 +158,8 @@ bool JointTrajectory::sample(double t, double* q, double* qd, double* qdd) const
 void JointTrajectory::limit_ratios(const Eigen::Ref<const Eigen::VectorXd>& velocity_limits,
                                    const Eigen::Ref<const Eigen::VectorXd>& acceleration_limits,
                                    double* velocity_ratio, double* acceleration_ratio) const {
+  check_limits(velocity_limits, dof(), "velocity_limits");
+  check_limits(acceleration_limits, dof(), "acceleration_limits");
   double rv = 0.0, ra = 0.0;
   for (Eigen::Index i = 0; i + 1 < t_.size(); ++i) {
     for (int j = 0; j < dof(); ++j) {
@@ -121,11 +178,11 @@ JointTrajectory JointTrajectory::time_parameterize(const Eigen::Ref<const Eigen:
                                                    const Eigen::Ref<const Eigen::VectorXd>& acceleration_limits) {
   const Eigen::Index k = waypoints.rows(), n = waypoints.cols();
   if (k == 0 || n == 0) throw std::invalid_argument("time_parameterize needs at least one waypoint with joints");
-  check_finite_vector(velocity_limits, n, "velocity_limits");
-  check_finite_vector(acceleration_limits, n, "acceleration_limits");
+  check_limits(velocity_limits, n, "velocity_limits");
+  check_limits(acceleration_limits, n, "acceleration_limits");
   check_finite(waypoints, "waypoints");
-  if ((velocity_limits.array() <= 0).any() || (acceleration_limits.array() <= 0).any()) {
-    throw std::invalid_argument("time_parameterize: velocity and acceleration limits must be > 0");
+  if (waypoints.cwiseAbs().maxCoeff() > kMaxPosition) {
+    invalid("time_parameterize: a waypoint is beyond the bound |q| <= " + num(kMaxPosition));
   }
   if (k == 1) return JointTrajectory(Eigen::VectorXd::Zero(1), waypoints);
 
@@ -135,6 +192,10 @@ JointTrajectory JointTrajectory::time_parameterize(const Eigen::Ref<const Eigen:
     double di = 1e-3;
     for (Eigen::Index j = 0; j < n; ++j) di = std::max(di, std::abs(waypoints(i + 1, j) - waypoints(i, j)) / velocity_limits[j]);
     d[i] = di;
+  }
+  if (d.sum() > kMaxTime) {
+    invalid("time_parameterize: the motion would last " + num(d.sum()) + " s at these velocity limits, beyond " +
+            num(kMaxTime) + " s");
   }
   auto build = [&](const Eigen::VectorXd& durations) {
     Eigen::VectorXd t(k);

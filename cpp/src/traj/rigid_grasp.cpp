@@ -9,8 +9,10 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -348,13 +350,28 @@ namespace {
 
 struct Callback {
   RigidGraspObjective* objective;
+  nlopt_opt opt;
   int evaluations = 0;
+  char error[256] = {};  // why the solve was stopped; empty if it was not
 };
 
-double nlopt_objective(unsigned, const double* x, double* grad, void* data) {
+// NLopt is C: an exception must not unwind through it. A throw (evaluate → fk_jacobian refuses a
+// NaN iterate) or a non-finite cost stops the solve (nlopt_force_stop) and is reported as a status.
+double nlopt_objective(unsigned n, const double* x, double* grad, void* data) noexcept {
   auto* cb = static_cast<Callback*>(data);
   ++cb->evaluations;
-  return cb->objective->evaluate(x, grad);
+  try {
+    const double f = cb->objective->evaluate(x, grad);
+    if (std::isfinite(f)) return f;
+    std::snprintf(cb->error, sizeof(cb->error), "the cost is not finite (%g) at an iterate", f);
+  } catch (const std::exception& e) {
+    std::snprintf(cb->error, sizeof(cb->error), "the objective failed at an iterate: %s", e.what());
+  } catch (...) {
+    std::snprintf(cb->error, sizeof(cb->error), "the objective failed at an iterate");
+  }
+  nlopt_force_stop(cb->opt);
+  if (grad != nullptr) std::fill(grad, grad + n, 0.0);
+  return HUGE_VAL;
 }
 
 nlopt_algorithm to_nlopt(Algorithm a) {
@@ -397,11 +414,25 @@ RigidGraspResult optimize_rigid_grasp(const kin::RobotModel& robot, const Eigen:
     ub.segment(t * dof, dof) = robot.upper();
   }
   if (options.hard_joint_limits) x = x.cwiseMax(lb).cwiseMin(ub);
-  objective->evaluate(x.data(), nullptr, &result.initial_cost);
+  const double f_init = objective->evaluate(x.data(), nullptr, &result.initial_cost);
+  if (!std::isfinite(f_init)) {
+    result.status = RigidGraspStatus::kFailed;
+    result.message = "the cost at the initial guess is not finite (weights too large?)";
+    result.q.resize(h, dof);
+    result.tcp_poses.resize(h);
+    for (int t = 0; t < h; ++t) {
+      result.q.row(t) = x.segment(t * dof, dof).transpose();
+      result.tcp_poses[t] = robot.fk(x.segment(t * dof, dof));
+    }
+    result.cost = result.initial_cost;
+    result.mean_point_error = objective->mean_point_error(x.data());
+    result.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+  }
 
   std::unique_ptr<nlopt_opt_s, NloptDeleter> opt(nlopt_create(to_nlopt(options.algorithm), static_cast<unsigned>(nv)));
   if (!opt) throw Error("NLopt could not create an optimiser");
-  Callback cb{objective.get()};
+  Callback cb{objective.get(), opt.get()};
   nlopt_set_min_objective(opt.get(), nlopt_objective, &cb);
   if (options.hard_joint_limits) {
     nlopt_set_lower_bounds(opt.get(), lb.data());
@@ -417,7 +448,7 @@ RigidGraspResult optimize_rigid_grasp(const kin::RobotModel& robot, const Eigen:
   double f = 0.0;
   const nlopt_result code = nlopt_optimize(opt.get(), x.data(), &f);
   result.iterations = cb.evaluations;
-  result.message = nlopt_result_to_string(code);
+  result.message = cb.error[0] != '\0' ? std::string(cb.error) : std::string(nlopt_result_to_string(code));
   switch (code) {
     case NLOPT_SUCCESS:
     case NLOPT_STOPVAL_REACHED:
@@ -434,7 +465,7 @@ RigidGraspResult optimize_rigid_grasp(const kin::RobotModel& robot, const Eigen:
       result.status = RigidGraspStatus::kFailed;
       break;
   }
-  if (!x.allFinite() || (result.status == RigidGraspStatus::kFailed && code != NLOPT_ROUNDOFF_LIMITED)) {
+  if (!x.allFinite() || cb.error[0] != '\0' || (result.status == RigidGraspStatus::kFailed && code != NLOPT_ROUNDOFF_LIMITED)) {
     x = x_init;
     result.status = RigidGraspStatus::kFailed;
   }

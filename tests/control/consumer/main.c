@@ -28,6 +28,12 @@ int main(int argc, char** argv) {
   CHECK(d2f_trajectory_dof(traj) == N);
   CHECK(fabs(d2f_trajectory_duration(traj) - d2f_trajectory_duration(built)) == 0.0);
 
+  /* A plan is refused when it starts away from the arm (the loop would execute a jump). */
+  const double at_start[N] = {0.0, 0.0}, away[N] = {0.0, 1.6};
+  double worst = 0.0;
+  CHECK(d2f_trajectory_check_start(traj, at_start, 0.05, &worst) == D2F_OK && worst == 0.0);
+  CHECK(d2f_trajectory_check_start(traj, away, 0.05, &worst) == D2F_ERR_START && fabs(worst - 1.6) < 1e-12);
+
   d2f_impedance gains = {N, {400.0, 400.0}, {40.0, 40.0}, {50.0, 50.0}, {2.0, 2.0}};
   d2f_watchdog dog;
   CHECK(d2f_watchdog_init(&dog, 0.01) == D2F_OK);

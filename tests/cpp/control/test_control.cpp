@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "no_malloc.hpp"
 
 namespace {
 
@@ -180,6 +181,118 @@ TEST(Control, BadInputsAreStatuses) {
   EXPECT_STREQ(d2f_status_name(D2F_ERR_STALE), "D2F_ERR_STALE");
 }
 
+// Issue 14: finite but degenerate inputs made d2f_trajectory_sample return D2F_OK with NaN.
+TEST(Control, DegenerateInputsAreRefusedAtConstruction) {
+  d2f_error err;
+  const double pos[2] = {0.0, 1.0};
+  const double tiny_step[2] = {0.0, 1e-300};
+  EXPECT_EQ(d2f_trajectory_from_arrays(2, 1, tiny_step, pos, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  EXPECT_NE(std::string(err.message).find("below the minimum"), std::string::npos) << err.message;
+  const double times[2] = {0.0, 1.0};
+  const double huge[2] = {0.0, 1e308};
+  EXPECT_EQ(d2f_trajectory_from_arrays(2, 1, times, huge, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  EXPECT_NE(std::string(err.message).find("beyond the bound"), std::string::npos) << err.message;
+  const double late[2] = {0.0, 1e300};
+  EXPECT_EQ(d2f_trajectory_from_arrays(2, 1, late, pos, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  const double lo[1] = {-1e300}, hi[1] = {INFINITY};
+  EXPECT_EQ(d2f_trajectory_from_arrays(2, 1, times, pos, lo, hi, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  const double lo_inf[1] = {INFINITY};
+  EXPECT_EQ(d2f_trajectory_from_arrays(2, 1, times, pos, lo_inf, hi, &err), nullptr);
+  // Timing: a waypoint of 1e308, limits that are inf, NaN or so small the motion never ends.
+  const double v[1] = {1.0}, a[1] = {1.0}, v_inf[1] = {INFINITY}, v_tiny[1] = {1e-300};
+  EXPECT_EQ(d2f_trajectory_from_waypoints(2, 1, huge, v, a, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(d2f_trajectory_from_waypoints(2, 1, pos, v_inf, a, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_trajectory_from_waypoints(2, 1, pos, v_tiny, a, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  EXPECT_EQ(d2f_trajectory_from_waypoints(2, 1, pos, v, v_tiny, nullptr, nullptr, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_INVALID);
+  // The C++ spline the planner (Python plan.JointTrajectory) uses refuses the same.
+  EXPECT_THROW(d2f::spline::JointTrajectory(Eigen::Vector2d(0.0, 1e-300), Eigen::Vector2d(0.0, 1.0)), std::invalid_argument);
+  EXPECT_THROW(d2f::spline::JointTrajectory(Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.0, 1e308)), std::invalid_argument);
+}
+
+// Random trajectories at the edges of what is accepted: every successful sample is finite.
+TEST(Control, SampleIsNeverOkWithANonFiniteValue) {
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int built = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int k = 2 + trial % 6, n = 1 + trial % 7;
+    std::vector<double> times(k), pos(k * n);
+    double t = (trial % 2 ? -1.0 : 1.0) * D2F_MAX_TIME * 0.5 * std::abs(u(rng));
+    for (int i = 0; i < k; ++i) {
+      times[i] = t;
+      t += (trial % 3 == 0) ? D2F_MIN_TIME_STEP * (1.0 + std::abs(u(rng))) : std::pow(10.0, 6 * u(rng));
+    }
+    for (double& p : pos) p = D2F_MAX_POSITION * u(rng);
+    d2f_error err;
+    d2f_trajectory* traj = d2f_trajectory_from_arrays(k, n, times.data(), pos.data(), nullptr, nullptr, &err);
+    if (traj == nullptr) continue;
+    ++built;
+    for (int s = 0; s < 200; ++s) {
+      const double ts = times[0] + (times[k - 1] - times[0]) * (0.5 + 0.6 * u(rng));
+      double q[7], qd[7], qdd[7];
+      if (d2f_trajectory_sample(traj, ts, q, qd, qdd) >= 0) {
+        for (int j = 0; j < n; ++j) {
+          ASSERT_TRUE(std::isfinite(q[j]) && std::isfinite(qd[j]) && std::isfinite(qdd[j])) << "trial " << trial;
+        }
+      }
+    }
+    d2f_trajectory_free(traj);
+  }
+  EXPECT_GT(built, 100);
+}
+
+TEST(Control, CheckStartRefusesAPlanAwayFromTheArm) {
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  ASSERT_NE(traj, nullptr);
+  std::vector<double> q(f.positions.begin(), f.positions.begin() + Fixture::kN);
+  double worst = -1.0;
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), 0.0, &worst), D2F_OK);
+  EXPECT_EQ(worst, 0.0);
+  q[3] += 1.6;  // the new user's 1.6 rad jump
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), 0.05, &worst), D2F_ERR_START);
+  EXPECT_NEAR(worst, 1.6, 1e-12);
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), 2.0, nullptr), D2F_OK);
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), -1.0, nullptr), D2F_ERR_INVALID);
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), INFINITY, nullptr), D2F_ERR_INVALID);
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), std::nan(""), nullptr), D2F_ERR_INVALID);
+  q[0] = std::nan("");
+  EXPECT_EQ(d2f_trajectory_check_start(traj, q.data(), 0.05, nullptr), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_trajectory_check_start(nullptr, q.data(), 0.05, nullptr), D2F_ERR_NULL);
+  EXPECT_EQ(d2f_trajectory_check_start(traj, nullptr, 0.05, nullptr), D2F_ERR_NULL);
+  EXPECT_STREQ(d2f_status_name(D2F_ERR_START), "D2F_ERR_START");
+  d2f_trajectory_free(traj);
+}
+
+TEST(Control, ClampsRefuseInfiniteOrNanLimits) {
+  d2f_impedance g{1, {100.0}, {10.0}, {INFINITY}, {1.0}};
+  const double zero[1] = {0.0}, far[1] = {1e9};
+  double tau[1] = {42.0};
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, far, zero, tau), D2F_ERR_INVALID);  // was inf with D2F_OK
+  EXPECT_EQ(tau[0], 42.0);
+  g.torque_limit[0] = std::nan("");
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, far, zero, tau), D2F_ERR_INVALID);
+  g.torque_limit[0] = 10.0;
+  g.velocity_limit[0] = INFINITY;
+  EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, far, zero, tau), D2F_ERR_INVALID);
+  // Finite inputs whose error overflows: 0 · inf is NaN, never a torque.
+  g.velocity_limit[0] = 1.0;
+  g.stiffness[0] = 0.0;
+  const double plus[1] = {1.7e308}, minus[1] = {-1.7e308};
+  EXPECT_EQ(d2f_impedance_torque(&g, minus, zero, plus, zero, tau), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(tau[0], 42.0);
+  g.stiffness[0] = 100.0;
+  EXPECT_EQ(d2f_impedance_torque(&g, minus, zero, plus, zero, tau), D2F_CLAMPED);
+  EXPECT_EQ(tau[0], 10.0);
+}
+
 TEST(Control, ImpedanceLawAndClamps) {
   d2f_impedance g{2, {100.0, 50.0}, {10.0, 5.0}, {10.0, 100.0}, {1.0, 1.0}};
   const double q[2] = {0.0, 0.1}, qd[2] = {0.0, 0.2}, qdes[2] = {0.01, 0.0}, qddes[2] = {0.5, 3.0};
@@ -273,6 +386,16 @@ TEST(Control, SlotUnderConcurrency) {
   d2f_slot_destroy(s);
 }
 
+// The Eigen allocation check is live in this (Release) build: a test of it that could not fail would
+// prove nothing.
+TEST(Control, TheEigenMallocCheckSeesAnAllocation) {
+  d2f::test::NoEigenMalloc scope;
+  Eigen::VectorXd v(64);
+  v.setOnes();
+  EXPECT_EQ(scope.count(), 1);
+  EXPECT_EQ(v.sum(), 64.0);
+}
+
 TEST(Control, TheTickAllocatesNothing) {
   const Fixture f;
   d2f_slot* s = d2f_slot_create();
@@ -288,6 +411,7 @@ TEST(Control, TheTickAllocatesNothing) {
   d2f_watchdog_init(&w, 0.01);
   double q[7] = {0}, qd[7] = {0}, q_d[7], qd_d[7], qdd_d[7], tau[7], sink = 0.0;
   const long before = g_allocations;
+  d2f::test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 100000; ++k) {
     const double t = k * 1e-3;
     d2f_slot_update(s);
@@ -297,8 +421,10 @@ TEST(Control, TheTickAllocatesNothing) {
     d2f_impedance_torque(&g, q, qd, q_d, qd_d, tau);
     sink += tau[0];
     d2f_trajectory_sample(d2f_slot_active(s), std::nan(""), q_d, qd_d, qdd_d);  // error path too
+    d2f_trajectory_check_start(d2f_slot_active(s), q, 0.1, nullptr);
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
   d2f_slot_destroy(s);
 }

@@ -1,8 +1,10 @@
 // FK, Jacobian, FK+Jacobian and manipulability do not touch the heap after construction
-// (STYLE.md 6). A counting global operator new proves it.
+// (STYLE.md 6). A counting global operator new proves it, and Eigen's EIGEN_RUNTIME_NO_MALLOC check
+// (live in this build: no_malloc.hpp) sees the allocations Eigen makes through malloc.
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "no_malloc.hpp"
 #include "test_support.hpp"
 
 namespace d2f {
@@ -13,6 +15,17 @@ TEST(NoAlloc, CounterSeesAllocations) {
   auto* v = new std::vector<double>(100);
   delete v;
   EXPECT_GE(g_allocations - before, 2);  // the counter works, so a zero below means something
+  test::NoEigenMalloc scope;
+  Eigen::MatrixXd m(6, 7);  // Eigen's malloc: invisible to the counter above, seen here
+  m.setZero();
+  EXPECT_EQ(scope.count(), 1);
+  // ... and inside d2f_core: jacobian(q) returns a new 6×N matrix, allocated in robot_model.cpp.
+  const kin::RobotModel robot = test::panda();
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
+  const long in_test = scope.count();
+  const kin::Jacobian j = robot.jacobian(q);
+  EXPECT_EQ(scope.count() - in_test, 1);  // the Jacobian, allocated in the library
+  EXPECT_EQ(j.cols(), 7);
 }
 
 TEST(NoAlloc, FkJacobianManipulability) {
@@ -24,6 +37,7 @@ TEST(NoAlloc, FkJacobianManipulability) {
   double sink = 0.0;
 
   const long before = g_allocations;
+  test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 1000; ++k) {
     q[0] = -1.0 + 0.002 * k;
     pose = m.fk(q);
@@ -37,6 +51,7 @@ TEST(NoAlloc, FkJacobianManipulability) {
     sink += m.manipulability(q) + m.manipulability_translational(q);
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
 

@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "alloc_counter.hpp"
+#include "no_malloc.hpp"
 #include "sim/sim_support.hpp"
 
 namespace {
@@ -28,8 +29,10 @@ TEST(SimNoAlloc, SteppingAWarmWorldDoesNotAllocate) {
     d2f::sim::World w = d2f::test::load_world(name, 1);
     w.step(240);  // contacts, islands and solver pools reach their steady size
     const long before = g_allocations.load();
+    d2f::test::NoEigenMalloc no_eigen_malloc;
     w.step(240);
     EXPECT_EQ(g_allocations.load() - before, 0) << name;
+    EXPECT_EQ(no_eigen_malloc.count(), 0) << name;
   }
 }
 
@@ -39,10 +42,12 @@ TEST(SimNoAlloc, RenderingIntoASizedImageDoesNotAllocate) {
   d2f::sim::RgbdImage img;
   w.render(w.cameras()[0], img);
   const long before = g_allocations.load();
+  d2f::test::NoEigenMalloc no_eigen_malloc;
   w.render(w.cameras()[0], img);
   w.step(1);
   w.render(w.cameras()[0], img);
   EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(no_eigen_malloc.count(), 0);
 }
 
 }  // namespace

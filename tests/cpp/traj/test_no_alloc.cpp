@@ -8,6 +8,7 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "no_malloc.hpp"
 #include "test_support.hpp"
 
 namespace d2f {
@@ -34,11 +35,13 @@ TEST(NoAlloc, RigidGraspObjectiveEvaluate) {
     traj::CostTerms terms;
     double sink = 0.0;
     const long before = g_allocations;
+    test::NoEigenMalloc no_eigen_malloc;
     for (int k = 0; k < 200; ++k) {
       x[k % x.size()] += 1e-3;
       sink += obj.evaluate(x.data(), g.data(), &terms) + g[0];
     }
     EXPECT_EQ(g_allocations - before, 0);
+    EXPECT_EQ(no_eigen_malloc.count(), 0);
     EXPECT_TRUE(std::isfinite(sink));
   }
 }
@@ -48,11 +51,13 @@ TEST(NoAlloc, JointTrajectorySample) {
   const auto traj = spline::JointTrajectory::time_parameterize(w, Eigen::VectorXd::Ones(7), Eigen::VectorXd::Ones(7));
   double q[7], qd[7], qdd[7], sink = 0.0;
   const long before = g_allocations;
+  test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 10000; ++k) {
     traj.sample(-1.0 + k * (traj.duration() + 2.0) / 10000, q, qd, qdd);
     sink += q[0] + qd[3] + qdd[6];
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
 

@@ -188,3 +188,40 @@ TEST(RigidGrasp, BadInputIsAStatus) {
 
 }  // namespace
 }  // namespace d2f
+
+namespace d2f {
+namespace {
+
+// Issue 14: an exception in the objective (fk_jacobian refusing a NaN iterate) unwound through
+// NLopt's C code. Weights that overflow the cost or its gradient must end in a status, with the
+// initial point returned, never in a throw, an abort or a NaN result.
+TEST(RigidGraspHardening, AnObjectiveThatBlowsUpStopsTheSolveWithAStatus) {
+  const kin::RobotModel m = test::panda();
+  const Synthetic s = make_synthetic(m, 6, 12, 0.0, 3);
+  int stopped_in_callback = 0;
+  for (const double w : {1e150, 1e200, 1e250, 1e300, 1.7e308}) {
+    for (const auto algorithm : {traj::Algorithm::kLbfgs, traj::Algorithm::kMma, traj::Algorithm::kSlsqp}) {
+      for (const bool hard : {false, true}) {
+        RigidGraspOptions o;
+        o.w_f = w;
+        o.w_s = w;
+        o.algorithm = algorithm;
+        o.hard_joint_limits = hard;
+        o.max_evaluations = 200;
+        traj::RigidGraspResult r;
+        ASSERT_NO_THROW(r = traj::optimize_rigid_grasp(m, s.q0, s.points_tcp, s.target, s.visible, o));
+        EXPECT_TRUE(r.q.allFinite()) << w;
+        for (const auto& p : r.tcp_poses) EXPECT_TRUE(p.allFinite());
+        if (r.status == traj::RigidGraspStatus::kFailed) EXPECT_FALSE(r.message.empty());
+        if (r.message.find("at an iterate") != std::string::npos) {
+          ++stopped_in_callback;
+          EXPECT_EQ(r.status, traj::RigidGraspStatus::kFailed) << r.message;
+        }
+      }
+    }
+  }
+  EXPECT_GT(stopped_in_callback, 0) << "no case reached the callback's stop: the test proves nothing";
+}
+
+}  // namespace
+}  // namespace d2f

@@ -212,6 +212,22 @@ Scene load_scene_file(const std::string& path, const SceneOptions& options = Sce
 /// Parses and checks scene YAML text; relative paths resolve against `base_dir`. @throws as above.
 Scene parse_scene(const std::string& yaml, const std::string& base_dir = ".", const SceneOptions& options = SceneOptions{});
 
+/// Largest shape extent, radius or length [m], and largest |translation| of a pose [m], accepted in a
+/// scene: Bullet's bounding boxes and contacts overflow to NaN for sizes near 1e308.
+constexpr double kMaxSceneLength = 100.0;
+/// Largest |translation| of a body, articulation or shape pose [m].
+constexpr double kMaxScenePosition = 1000.0;
+/// Masses [kg] of dynamic bodies and links must lie in [kMinSceneMass, kMaxSceneMass].
+constexpr double kMinSceneMass = 1e-6;
+constexpr double kMaxSceneMass = 1e5;
+
+/// Checks the sizes and masses of a scene built in code or parsed from a file: shape extents, radii,
+/// lengths and mesh scales finite in (0, kMaxSceneLength] (mesh scale (0, 1e3]), pose translations
+/// within kMaxScenePosition, dynamic masses in [kMinSceneMass, kMaxSceneMass], physics timestep in
+/// (0, 0.1] s. `parse_scene` and `World::from_scene` call it.
+/// @throws std::invalid_argument naming the body, link or shape and the value.
+void check_scene(const Scene& scene);
+
 /// The scene with every randomisation range drawn from `seed` (same scene and seed → same result).
 Scene sample_scene(const Scene& scene, std::uint64_t seed);
 

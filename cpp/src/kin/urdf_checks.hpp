@@ -1,0 +1,24 @@
+#pragma once
+// Checks of URDF input that urdfdom and kdl_parser do not make, shared by the kinematic model and
+// the simulator's robot loader (both parse raw URDF text). Each throws std::invalid_argument with a
+// one-line message naming the problem and `origin` (e.g. "file 'x.urdf'").
+#include <urdf_model/model.h>
+
+#include <string>
+
+namespace d2f::kin::detail {
+
+/// Deepest element nesting accepted in URDF text (a URDF needs about 6; tinyxml2 recurses per level
+/// and overflows the stack on a few ten thousand).
+constexpr int kMaxUrdfDepth = 100;
+
+/// Refuses text nested deeper than kMaxUrdfDepth elements, before any XML parser recurses into it.
+void check_urdf_text(const std::string& xml, const std::string& origin);
+
+/// Refuses what would make a tree walk hang or a chain compute NaN: a joint whose parent is its own
+/// child, a link that is the child of two joints, a cycle of joints, a moving joint whose axis is
+/// zero or not finite, non-finite joint origins, and velocity or effort limits that are not > 0
+/// (URDF requires both attributes; urdfdom reads a missing one as 0, so 0 is refused too).
+void check_urdf_model(const urdf::ModelInterface& model, const std::string& origin);
+
+}  // namespace d2f::kin::detail
