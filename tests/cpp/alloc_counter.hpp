@@ -1,11 +1,57 @@
 #pragma once
-// A counting global operator new for allocation tests (STYLE.md 6). Include it in exactly one
-// translation unit of a test binary of its own: it replaces the allocator of the whole binary.
+// Allocation counters for allocation tests (STYLE.md 6). Include it in exactly one translation unit
+// of a test binary of its own: it replaces the allocators of the whole binary.
+//
+// - g_allocations counts global operator new (C++ containers, `new`).
+// - g_mallocs counts malloc, calloc, realloc and the aligned forms, process-wide: glibc lets an
+//   executable interpose them, so this sees Eigen's temporaries and the allocations made inside the
+//   precompiled libraries (KDL, PCL, Bullet, libstdc++) — which neither operator new counting nor
+//   Eigen's EIGEN_RUNTIME_NO_MALLOC (only in code compiled here) can see. Not under a sanitizer,
+//   which owns malloc: there g_mallocs stays 0 and `kMallocCounted` is false.
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
 inline std::atomic<long> g_allocations{0};
+inline std::atomic<long> g_mallocs{0};
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || !defined(__GLIBC__)
+inline constexpr bool kMallocCounted = false;
+#else
+inline constexpr bool kMallocCounted = true;
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) noexcept {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) noexcept {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) noexcept {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) noexcept { return memalign(alignment, n); }
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) noexcept {
+  void* p = memalign(alignment, n);
+  if (p == nullptr) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+void free(void* p) noexcept { __libc_free(p); }
+}
+#endif
 
 void* operator new(std::size_t size) {
   ++g_allocations;
@@ -17,4 +63,3 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-

@@ -410,7 +410,7 @@ TEST(Control, TheTickAllocatesNothing) {
   d2f_watchdog w;
   d2f_watchdog_init(&w, 0.01);
   double q[7] = {0}, qd[7] = {0}, q_d[7], qd_d[7], qdd_d[7], tau[7], sink = 0.0;
-  const long before = g_allocations;
+  const long before = g_allocations, mallocs_before = g_mallocs;
   d2f::test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 100000; ++k) {
     const double t = k * 1e-3;
@@ -424,6 +424,7 @@ TEST(Control, TheTickAllocatesNothing) {
     d2f_trajectory_check_start(d2f_slot_active(s), q, 0.1, nullptr);
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(g_mallocs - mallocs_before, 0);  // every malloc, in any library
   EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
   d2f_slot_destroy(s);

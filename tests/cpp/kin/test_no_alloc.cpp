@@ -11,10 +11,13 @@ namespace d2f {
 namespace {
 
 TEST(NoAlloc, CounterSeesAllocations) {
-  const long before = g_allocations;
+  const long before = g_allocations, mallocs_before = g_mallocs;
   auto* v = new std::vector<double>(100);
   delete v;
   EXPECT_GE(g_allocations - before, 2);  // the counter works, so a zero below means something
+  if (kMallocCounted) {
+    EXPECT_GE(g_mallocs - mallocs_before, 2);
+  }
   test::NoEigenMalloc scope;
   Eigen::MatrixXd m(6, 7);  // Eigen's malloc: invisible to the counter above, seen here
   m.setZero();
@@ -36,7 +39,7 @@ TEST(NoAlloc, FkJacobianManipulability) {
   kin::Jacobian jac(6, m.dof());
   double sink = 0.0;
 
-  const long before = g_allocations;
+  const long before = g_allocations, mallocs_before = g_mallocs;
   test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 1000; ++k) {
     q[0] = -1.0 + 0.002 * k;
@@ -51,6 +54,7 @@ TEST(NoAlloc, FkJacobianManipulability) {
     sink += m.manipulability(q) + m.manipulability_translational(q);
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(g_mallocs - mallocs_before, 0);  // every malloc, in any library
   EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }

@@ -28,10 +28,11 @@ TEST(SimNoAlloc, SteppingAWarmWorldDoesNotAllocate) {
   for (const char* name : {"push_t", "bread_in_bowl", "open_door"}) {
     d2f::sim::World w = d2f::test::load_world(name, 1);
     w.step(240);  // contacts, islands and solver pools reach their steady size
-    const long before = g_allocations.load();
+    const long before = g_allocations.load(), mallocs_before = g_mallocs.load();
     d2f::test::NoEigenMalloc no_eigen_malloc;
     w.step(240);
     EXPECT_EQ(g_allocations.load() - before, 0) << name;
+    EXPECT_EQ(g_mallocs.load() - mallocs_before, 0) << name;  // every malloc, in any library
     EXPECT_EQ(no_eigen_malloc.count(), 0) << name;
   }
 }
@@ -41,12 +42,13 @@ TEST(SimNoAlloc, RenderingIntoASizedImageDoesNotAllocate) {
   w.step(240);
   d2f::sim::RgbdImage img;
   w.render(w.cameras()[0], img);
-  const long before = g_allocations.load();
+  const long before = g_allocations.load(), mallocs_before = g_mallocs.load();
   d2f::test::NoEigenMalloc no_eigen_malloc;
   w.render(w.cameras()[0], img);
   w.step(1);
   w.render(w.cameras()[0], img);
   EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(g_mallocs.load() - mallocs_before, 0);  // every malloc, in any library
   EXPECT_EQ(no_eigen_malloc.count(), 0);
 }
 

@@ -34,13 +34,14 @@ TEST(NoAlloc, RigidGraspObjectiveEvaluate) {
     for (int t = 0; t < h; ++t) x.segment(t * 7, 7) = q0;
     traj::CostTerms terms;
     double sink = 0.0;
-    const long before = g_allocations;
+    const long before = g_allocations, mallocs_before = g_mallocs;
     test::NoEigenMalloc no_eigen_malloc;
     for (int k = 0; k < 200; ++k) {
       x[k % x.size()] += 1e-3;
       sink += obj.evaluate(x.data(), g.data(), &terms) + g[0];
     }
     EXPECT_EQ(g_allocations - before, 0);
+    EXPECT_EQ(g_mallocs - mallocs_before, 0);  // every malloc, in any library
     EXPECT_EQ(no_eigen_malloc.count(), 0);
     EXPECT_TRUE(std::isfinite(sink));
   }
@@ -50,13 +51,14 @@ TEST(NoAlloc, JointTrajectorySample) {
   Eigen::MatrixXd w = Eigen::MatrixXd::Random(10, 7);
   const auto traj = spline::JointTrajectory::time_parameterize(w, Eigen::VectorXd::Ones(7), Eigen::VectorXd::Ones(7));
   double q[7], qd[7], qdd[7], sink = 0.0;
-  const long before = g_allocations;
+  const long before = g_allocations, mallocs_before = g_mallocs;
   test::NoEigenMalloc no_eigen_malloc;
   for (int k = 0; k < 10000; ++k) {
     traj.sample(-1.0 + k * (traj.duration() + 2.0) / 10000, q, qd, qdd);
     sink += q[0] + qd[3] + qdd[6];
   }
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_EQ(g_mallocs - mallocs_before, 0);  // every malloc, in any library
   EXPECT_EQ(no_eigen_malloc.count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
