@@ -152,8 +152,10 @@ def test_annotation_files_follow_the_schema(path):
     assert len(ann.frames) >= 8 and ann.frames[-1] == ann.num_frames - 1
     assert ann.size == (1280, 720)
     assert raw["method"] and raw["object"] and ann.accuracy_px > 0
-    if ann.object_in_view_at_end:
+    if ann.object_in_view_at_end and ann.identifiable_at_end:
         assert ann.visible[-1].any(), "the object is said to be in view at the end but no point is"
+    if not ann.identifiable_at_end:  # only for an object in view whose frame-0 points cannot be placed
+        assert ann.object_in_view_at_end and not ann.visible[-1].any() and "identif" in ann.notes
     assert tapvid.Annotation.from_dict(ann.to_dict()).to_dict() == ann.to_dict()
 
 

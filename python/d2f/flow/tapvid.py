@@ -54,7 +54,9 @@ class Annotation:
     indices, ascending, the first 0 and the last T − 1; ``queries`` (n×2) [px]: the points at frame 0;
     ``points`` (K×n×2) [px] with NaN where ``visible`` (K×n) is False (occluded or out of view);
     ``object``: what the task object is; ``object_in_view_at_end``: whether it is still in view at the
-    last frame; ``leaves_view``: whether it leaves the view during the clip; ``method`` and
+    last frame; ``identifiable_at_end`` (optional, default true): false when the object is in view at
+    the end but so changed (a jacket unfolded) that none of its frame-0 points can be placed on it;
+    ``leaves_view``: whether it leaves the view during the clip; ``method`` and
     ``accuracy_px``: how the positions were placed and their estimated accuracy; ``where``: per point,
     which part of the object it is on; ``notes``: free text.
     """
@@ -75,6 +77,7 @@ class Annotation:
     instruction: str = ""
     where: list[str] = field(default_factory=list)
     notes: str = ""
+    identifiable_at_end: bool = True
 
     @property
     def num_points(self) -> int:
@@ -149,12 +152,12 @@ class Annotation:
         acc = d["accuracy_px"]
         if not isinstance(acc, (int, float)) or not math.isfinite(acc) or acc <= 0:
             raise ValueError(f"expected accuracy_px > 0, got {acc!r}")
-        for k in ("object_in_view_at_end", "leaves_view"):
-            if not isinstance(d[k], bool):
+        for k in ("object_in_view_at_end", "leaves_view", "identifiable_at_end"):
+            if not isinstance(d.get(k, True), bool):
                 raise ValueError(f"expected {k} true or false, got {d[k]!r}")
         return cls(str(d["clip"]), str(d["video"]), (W, H), T, np.array(frames), queries, points, visible,
                    str(d["object"]), d["object_in_view_at_end"], d["leaves_view"], str(d["method"]), float(acc),
-                   str(d.get("instruction", "")), where, str(d.get("notes", "")))
+                   str(d.get("instruction", "")), where, str(d.get("notes", "")), d.get("identifiable_at_end", True))
 
     def to_dict(self) -> dict:
         pts = []
@@ -166,7 +169,8 @@ class Annotation:
         return {"format": FORMAT, "version": VERSION, "clip": self.clip, "video": self.video, "size": list(self.size),
                 "num_frames": self.num_frames, "frames": [int(t) for t in self.frames], "object": self.object,
                 "instruction": self.instruction, "object_in_view_at_end": self.object_in_view_at_end,
-                "leaves_view": self.leaves_view, "method": self.method, "accuracy_px": self.accuracy_px,
+                "leaves_view": self.leaves_view, "identifiable_at_end": self.identifiable_at_end,
+                "method": self.method, "accuracy_px": self.accuracy_px,
                 "notes": self.notes, "points": pts}
 
 
