@@ -42,6 +42,15 @@ demo: build
 	@echo "d2f demo: Put Bread in Bowl on the offline default (sim dreamer -> flow -> grasp -> plan -> Bullet)"
 	$(VENV)/bin/d2f run --task bread_in_bowl --seed 0 --out out/demo
 
+# The long fuzz campaign (issue 14): >= 10^5 hypothesis inputs over the loaders, the bindings, the C API
+# (ctypes) and the CLI, each case in a worker subprocess; prints inputs, crashes, hangs, NaN-with-OK and
+# foreign exceptions per target. Its bounded smoke run is part of pytest (tests/python/fuzz).
+FUZZ_INPUTS ?= 100000
+FUZZ_SEED   ?= 0
+.PHONY: fuzz
+fuzz: build
+	$(PY) tests/python/fuzz/run_fuzz.py --inputs $(FUZZ_INPUTS) --seed $(FUZZ_SEED) --json $(BUILD)/fuzz_report.json
+
 # Benchmarks (not tests): print medians, sizes and the machine. Pinocchio is a bench-only dependency.
 bench: build
 	@$(PY) -c "import pinocchio" 2>/dev/null || $(PY) -m pip install --quiet "pin==4.1.0"

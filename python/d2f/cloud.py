@@ -30,7 +30,9 @@ __all__ = [
 
 
 def _points(a, name: str) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=np.float64)
+    from d2f._arrays import real_array
+
+    a = np.ascontiguousarray(real_array(a, name))  # complex, string, object, datetime: ValueError
     if a.ndim != 2 or a.shape[1] != 3:
         raise ValueError(f"expected {name} of shape (N, 3), got {a.shape}")
     return a
@@ -54,7 +56,9 @@ def fit_plane(points, distance_threshold: float = 0.005, max_iterations: int = 1
     if axis is None:
         axis = np.zeros(3)
     else:
-        axis = np.asarray(axis, dtype=np.float64)
+        from d2f._arrays import real_array
+
+        axis = real_array(axis, "axis")
         if axis.shape != (3,):
             raise ValueError(f"expected axis of shape (3,), got {axis.shape}")
     return _core.fit_plane(points, distance_threshold, max_iterations, seed, axis=axis,
@@ -68,7 +72,9 @@ def grasp_candidates(points, normals=None, *, camera_position, obstacles=None, k
     normals facing the camera; keyword options are the fields of `GraspOptions` (``table_height``,
     ``solid_below_surface``, ``per_view``, ...)."""
     points = _points(points, "points")
-    camera_position = np.asarray(camera_position, dtype=np.float64)
+    from d2f._arrays import real_array
+
+    camera_position = real_array(camera_position, "camera_position")
     if normals is None:
         normals = estimate_normals(points, min(k_normals, len(points)), camera_position)
     normals = _points(normals, "normals")

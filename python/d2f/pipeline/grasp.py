@@ -73,21 +73,35 @@ class GraspSet:
         if robot is not None and d.get("robot") != robot:
             raise ValueError(f"{path}: grasps for the robot {d.get('robot')!r}, not for {robot!r}")
         cands = d.get("candidates") or []
+        if not isinstance(cands, list) or not all(isinstance(c, dict) for c in cands):
+            raise ValueError(f"{path}: expected the candidates as a list of objects")
         if not cands:
             raise ValueError(f"{path}: no grasp candidates")
         try:
             poses = np.array([c["pose"] for c in cands], dtype=np.float64)
             widths = np.array([c["width_m"] for c in cands], dtype=np.float64)
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"{path}: malformed candidate ({e})") from None
-        if poses.shape[1:] != (4, 4) or not np.isfinite(poses).all() or not np.isfinite(widths).all():
-            raise ValueError(f"{path}: expected finite 4x4 candidate poses and widths")
-        order = [int(i) for i in d.get("order", range(len(cands)))]
-        if not order or any(i < 0 or i >= len(cands) for i in order):
-            raise ValueError(f"{path}: the grasp order names a candidate that does not exist")
-        return cls(poses, widths, np.array([c.get("score", 0.0) for c in cands], float), [c.get("view", "?") for c in cands],
-                   order, list(d.get("reasons", ["given"] * len(order))), d.get("robot", "franka_panda"),
-                   d.get("frame", "robot_base"), d.get("info", {}))
+            scores = np.array([c.get("score", 0.0) for c in cands], dtype=np.float64)
+        except (KeyError, TypeError, ValueError, OverflowError) as e:
+            raise ValueError(f"{path}: malformed candidate ({type(e).__name__}: {e})") from None
+        if poses.shape[1:] != (4, 4) or widths.shape != (len(cands),) or scores.shape != (len(cands),) \
+                or not np.isfinite(poses).all() or not np.isfinite(widths).all() or not np.isfinite(scores).all():
+            raise ValueError(f"{path}: expected finite 4x4 candidate poses, widths and scores")
+        order = d.get("order", list(range(len(cands))))
+        if not isinstance(order, list) or not order or any(isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(cands)
+                                                           for i in order):
+            raise ValueError(f"{path}: expected the grasp order as a list of candidate indices, got {order!r}"[:300])
+        reasons = d.get("reasons", ["given"] * len(order))
+        views = [c.get("view", "?") for c in cands]
+        info = d.get("info", {})
+        for name, value, ok in (("reasons", reasons, isinstance(reasons, list) and all(isinstance(r, str) for r in reasons)),
+                                ("views", views, all(isinstance(v, str) for v in views)),
+                                ("info", info, isinstance(info, dict)),
+                                ("robot", d.get("robot", "franka_panda"), isinstance(d.get("robot", "franka_panda"), str)),
+                                ("frame", d.get("frame", "robot_base"), isinstance(d.get("frame", "robot_base"), str))):
+            if not ok:
+                raise ValueError(f"{path}: malformed {name}: {value!r}"[:300])
+        return cls(poses, widths, scores, views, order, reasons, d.get("robot", "franka_panda"),
+                   d.get("frame", "robot_base"), info)
 
 
 def flipped(T: np.ndarray) -> np.ndarray:
