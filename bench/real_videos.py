@@ -27,12 +27,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe  # noqa: E402
 
 from d2f.flow.dis import ChainedDIS  # noqa: E402
+from d2f.flow.motion import MotionTracker  # noqa: E402
 from d2f.flow.inputs import read_video  # noqa: E402
 from d2f.flow.tapvid import Annotation, survival, tapvid_metrics  # noqa: E402
 from d2f.flow.track import LucasKanade  # noqa: E402
 
 FIXTURES = ROOT.parent / "shared" / "fixtures" / "real_videos"
 DATA = ROOT / "tests" / "data" / "real_videos"
+
+
+TRACKERS = {"lk": LucasKanade, "dis": ChainedDIS, "motion": MotionTracker}
 
 
 def fmt(x: float, pct: bool = True) -> str:
@@ -45,6 +49,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--clips", nargs="*", help="clip names (default: every annotated clip)")
     ap.add_argument("--repeat", type=int, default=1, help="tracking runs per tracker and clip (the median time is shown)")
+    ap.add_argument("--trackers", nargs="*", choices=sorted(TRACKERS), default=sorted(TRACKERS),
+                    help="trackers to compare (default: all)")
     args = ap.parse_args()
     if not FIXTURES.is_dir():
         print(f"bench/real_videos.py: {FIXTURES} is absent (../shared/fixtures/real_videos): nothing to measure")
@@ -61,7 +67,7 @@ def main() -> int:
         cv2.setNumThreads(int(os.environ.get("OMP_NUM_THREADS", "1")))
     except Exception:  # noqa: BLE001
         pass
-    trackers = [LucasKanade(), ChainedDIS()]
+    trackers = [TRACKERS[k]() for k in args.trackers]
     print(f"# machine: {describe()}")
     print("# δ_avg, AJ: TAP-Vid (thresholds 1/2/4/8/16 px) at 256x256 unless marked native; OA: occlusion accuracy;")
     print("# survival: queried points visible at the last frame; on object: of those, within 8 native px of the annotation")

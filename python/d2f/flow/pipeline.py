@@ -101,7 +101,10 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
     with stage("sample"):
         queries = sample_queries(mask, inputs.depth0, cam, opt.n, seed=opt.seed, erode_px=opt.erode_px)
     with stage("track"):
-        tracks, track_vis = stages.tracker.track(frames, queries, progress=progress)
+        if getattr(stages.tracker, "takes_mask", False):  # support points on the object, the background off it
+            tracks, track_vis = stages.tracker.track(frames, queries, progress=progress, mask=mask)
+        else:
+            tracks, track_vis = stages.tracker.track(frames, queries, progress=progress)
     n = len(queries)
     if stages.part_masks is not None:
         track_vis = flt.apply_part_masks(tracks, track_vis, stages.part_masks)

@@ -1,0 +1,447 @@
+"""The real-video tracker (issue 13): dense flow, an object motion model that carries what the flow
+loses, appearance-checked re-acquisition, and the camera's motion from the background.
+
+Generated videos defeat a plain frame-to-frame tracker in three ways: motion blur and the hand break
+the forward–backward check (a chained tracker then drops the point for good), the flow of a point
+under the hand follows the hand, and the object turns so its appearance drifts. :class:`MotionTracker`
+keeps every point alive and decides, frame by frame, whether it is *seen*:
+
+1. **Dense flow.** OpenCV DIS (Kroeger et al., ECCV 2016) forward and backward between consecutive
+   frames on grey images whose long side is ``long_side`` px (preset FAST by default).
+2. **Support.** Besides the queries, a grid of support points on the object (inside its frame-0
+   mask when one is given, else inside the queries' convex hull) gives every point neighbours; the
+   neighbours are fixed at frame 0 (the ``neighbours`` nearest), as on a body's surface.
+3. **Local motion model.** Per point, a weighted affine fit of its neighbours' flow (those seen and
+   passing the forward–backward check, after a median pre-selection that drops neighbours moving
+   unlike the rest; a ridge toward a pure translation when the neighbours are nearly collinear)
+   predicts where the point goes. Without such neighbours: a RANSAC similarity of all seen object
+   points; without those: the background's homography (the object rests in the scene).
+4. **Seen or carried.** A point is seen at frame t when its forward–backward error is below
+   ``fb_px`` (+ ``fb_rel`` × its motion, for blur), its flow agrees with the model's prediction
+   within ``consistency_px`` (+ ``consistency_rel`` × the predicted motion), it is inside the image
+   and the image patch there matches its reference patch (normalised cross-correlation ≥ ``ncc_seen``,
+   ≥ ``ncc_reacquire`` for a point that was not seen the frame before). A seen point moves with the
+   flow; any other point is carried by the model and reported occluded (TAP-Vid's convention: an
+   occluded point's position is the tracker's estimate). The reference patch is the point's last seen
+   patch, so a turning object's slow change of appearance is followed while a hand or a background
+   that slides over it is not.
+5. **Re-acquisition.** Every ``search_every`` frames a carried point searches its reference patch in
+   a ``search_px`` window around the model's prediction (``cv2.matchTemplate``, normalised
+   correlation); a match ≥ ``ncc_reacquire`` that the flow confirms at the next step makes it seen again.
+6. **Camera motion.** The flow on a grid of background pixels (outside the object's current region,
+   dilated) gives a RANSAC homography per step; their product, frame 0 → t, is in ``diagnostics``
+   (``camera_homographies``) for the flow-health check, and carries points without object support.
+
+Positions are full-resolution pixels throughout; ``diagnostics`` holds per-frame counts and times.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import cv2
+import numpy as np
+
+from d2f.flow.dis import _PRESETS, bilinear
+
+__all__ = ["MotionTracker"]
+
+
+def _hull_mask(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    m = np.zeros(shape, np.uint8)
+    if len(points) >= 3:
+        hull = cv2.convexHull(np.round(points).astype(np.int32))
+        cv2.fillConvexPoly(m, hull, 1)
+    return m.astype(bool)
+
+
+class MotionTracker:
+    """Dense DIS flow + a local object motion model + appearance checks (a ``Tracker``; see the module).
+
+    ``long_side`` [px]: the working resolution's long side; ``preset``: DIS preset (``"fast"``,
+    ``"medium"``, ``"ultrafast"``); ``support``: about how many support points to add on the object;
+    ``neighbours``: neighbours per point; ``patch``: reference patch side [working px, odd].
+    Thresholds in full-resolution px. ``track(..., mask=M)`` takes the object's frame-0 mask
+    (``takes_mask``) for the support points and the background.
+    """
+
+    name = "d2f-motion"
+    takes_mask = True
+
+    def __init__(self, long_side: int = 640, preset: str = "fast", *, fb_px: float = 2.0, fb_rel: float = 0.1,
+                 consistency_px: float = 2.5, consistency_rel: float = 0.25, ncc_seen: float = 0.0,
+                 ncc_reacquire: float = 0.75, patch: int = 9, support: int = 300, neighbours: int = 10,
+                 search_every: int = 3, search_px: float = 40.0, agree_px: float = 4.0,
+                 colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 300,
+                 flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0):
+        if flow not in ("lk", "dis"):
+            raise ValueError(f"expected flow 'lk' or 'dis', got {flow!r}")
+        self.flow, self.lk_win, self.carry_share, self.ncc_renew = flow, int(lk_win), float(carry_share), float(ncc_renew)
+        if preset not in _PRESETS:
+            raise ValueError(f"expected preset one of {sorted(_PRESETS)}, got {preset!r}")
+        if long_side < 16:
+            raise ValueError(f"expected long_side ≥ 16 px, got {long_side}")
+        if patch < 3 or patch % 2 == 0:
+            raise ValueError(f"expected an odd patch side ≥ 3, got {patch}")
+        for k, v in {"fb_px": fb_px, "consistency_px": consistency_px, "search_px": search_px}.items():
+            if not np.isfinite(v) or v <= 0:
+                raise ValueError(f"expected {k} > 0 px, got {v}")
+        if neighbours < 3:
+            raise ValueError(f"expected neighbours ≥ 3, got {neighbours}")
+        self.long_side, self.preset = int(long_side), preset
+        self.fb_px, self.fb_rel = float(fb_px), float(fb_rel)
+        self.consistency_px, self.consistency_rel = float(consistency_px), float(consistency_rel)
+        self.ncc_seen, self.ncc_reacquire = float(ncc_seen), float(ncc_reacquire)
+        self.patch, self.support, self.neighbours = int(patch), int(support), int(neighbours)
+        self.search_every, self.search_px, self.background = int(search_every), float(search_px), int(background)
+        self.agree_px = float(agree_px)
+        self.colour_de, self.confirm, self.hand_mask = float(colour_de), max(1, int(confirm)), bool(hand_mask)
+        self.diagnostics: dict = {}
+
+    def params(self) -> dict:
+        return {k: getattr(self, k) for k in ("long_side", "preset", "fb_px", "fb_rel", "consistency_px",
+                                              "consistency_rel", "ncc_seen", "ncc_reacquire", "patch", "support",
+                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew")}
+
+    # ---- set-up -------------------------------------------------------------------------------------
+
+    def _support_points(self, q: np.ndarray, ok: np.ndarray, mask: np.ndarray | None, H: int, W: int) -> np.ndarray:
+        region = np.asarray(mask, bool) if mask is not None else _hull_mask(q[ok], (H, W))
+        if region.sum() < 16:
+            return np.zeros((0, 2))
+        size = float(np.sqrt(region.sum()))
+        r = max(1, int(0.03 * size))
+        er = cv2.erode(region.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))).astype(bool)
+        if er.sum() >= 16:
+            region = er
+        step = max(2.0, np.sqrt(region.sum() / max(self.support, 1)))
+        vv, uu = np.mgrid[step / 2:H:step, step / 2:W:step]
+        uu, vv = uu.ravel(), vv.ravel()
+        keep = region[np.clip(np.round(vv).astype(int), 0, H - 1), np.clip(np.round(uu).astype(int), 0, W - 1)]
+        return np.stack([uu[keep], vv[keep]], axis=1)
+
+    def _neighbour_table(self, p0: np.ndarray, k: int) -> np.ndarray:
+        """(N, k) indices of each point's k nearest others at frame 0 (−1 pads a short table)."""
+        N = len(p0)
+        k = min(k, N - 1)
+        if k <= 0:
+            return np.full((N, 1), -1)
+        out = np.empty((N, k), np.int64)
+        for s in range(0, N, 512):  # blocks bound the distance matrix's memory
+            d = np.linalg.norm(p0[s:s + 512, None] - p0[None], axis=2)
+            d[np.arange(d.shape[0]), np.arange(s, s + d.shape[0])] = np.inf
+            idx = np.argpartition(d, k - 1, axis=1)[:, :k]
+            out[s:s + 512] = np.take_along_axis(idx, np.argsort(np.take_along_axis(d, idx, axis=1), axis=1), axis=1)
+        return out
+
+    # ---- patches ------------------------------------------------------------------------------------
+
+    def _patches(self, img: np.ndarray, pts_w: np.ndarray) -> np.ndarray:
+        """(m, P, P) float32 patches of ``img`` around ``pts_w`` [working px] (edges clamped)."""
+        h, w = img.shape
+        r = self.patch // 2
+        off = np.arange(-r, r + 1)
+        c = np.round(pts_w).astype(np.int64)
+        ys = np.clip(c[:, 1, None] + off[None], 0, h - 1)
+        xs = np.clip(c[:, 0, None] + off[None], 0, w - 1)
+        return img[ys[:, :, None], xs[:, None, :]].astype(np.float32)
+
+    @staticmethod
+    def _ncc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Normalised cross-correlation of patch stacks; flat patches (σ < 3 grey levels) compare by
+        their means instead (1 when within 12 grey levels, else 0)."""
+        a = a.reshape(len(a), -1)
+        b = b.reshape(len(b), -1)
+        am, bm = a.mean(axis=1, keepdims=True), b.mean(axis=1, keepdims=True)
+        ac, bc = a - am, b - bm
+        sa, sb = np.sqrt((ac * ac).mean(axis=1)), np.sqrt((bc * bc).mean(axis=1))
+        flat = (sa < 3.0) | (sb < 3.0)
+        ncc = (ac * bc).mean(axis=1) / np.maximum(sa * sb, 1e-6)
+        same_mean = np.abs(am - bm).ravel() < 12.0
+        return np.where(flat, np.where((sa < 3.0) & (sb < 3.0) & same_mean, 1.0, 0.0), ncc)
+
+    # ---- the motion model ---------------------------------------------------------------------------
+
+    def _predict(self, p: np.ndarray, disp: np.ndarray, reliable: np.ndarray, nbr: np.ndarray,
+                 fallback: np.ndarray) -> np.ndarray:
+        """Predicted displacement (N, 2) of every point from its reliable neighbours' flow: a weighted
+        affine fit (median pre-selection, ridge toward translation), else ``fallback`` (N, 2)."""
+        N, K = nbr.shape
+        valid = (nbr >= 0)
+        j = np.where(valid, nbr, 0)
+        valid &= reliable[j]
+        d = np.where(valid[..., None], disp[j], np.nan)                       # (N, K, 2)
+        cnt = valid.sum(axis=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(d, axis=1)                                     # (N, 2), NaN where none
+        dev = np.linalg.norm(d - med[:, None], axis=2)
+        tol = 1.0 + 0.3 * np.linalg.norm(np.nan_to_num(med), axis=1)
+        w = (valid & (np.nan_to_num(dev, nan=np.inf) <= tol[:, None])).astype(np.float64)
+        # the affine fit in coordinates relative to the point: disp ≈ t + L · (x_j − x_i)
+        rel = p[j] - p[:, None]                                               # (N, K, 2)
+        X = np.concatenate([np.ones((N, K, 1)), rel], axis=2)                # (N, K, 3)
+        scale = np.maximum(np.sqrt((w[..., None] * rel ** 2).sum(axis=(1, 2)) / np.maximum(w.sum(axis=1), 1)), 1.0)
+        lam = 0.5 * np.array([0.0, 1.0, 1.0])[None] * (scale ** 2)[:, None]   # ridge on the linear part only
+        A = np.einsum("nk,nka,nkb->nab", w, X, X) + lam[:, :, None] * np.eye(3)[None] + 1e-9 * np.eye(3)[None]
+        b = np.einsum("nk,nka,nkc->nac", w, X, np.nan_to_num(d))
+        sol = np.linalg.solve(A, b)                                           # (N, 3, 2)
+        pred = sol[:, 0, :]
+        nw = w.sum(axis=1)
+        pred = np.where((nw >= 3)[:, None], pred, np.where((cnt >= 1)[:, None], np.nan_to_num(med), fallback))
+        return pred
+
+    # ---- tracking -----------------------------------------------------------------------------------
+
+    def track(self, frames: np.ndarray, queries: np.ndarray, progress: bool = False,
+              mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``frames`` (T×H×W×3 uint8 RGB), ``queries`` (n×2) (u, v) [px] on frame 0, optionally the
+        object's frame-0 ``mask`` (H×W) → tracks (T×n×2) [px; the model's estimate where occluded, NaN
+        for a query that never started] and visible (T×n) bool."""
+        frames = np.asarray(frames)
+        if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
+            raise ValueError(f"expected frames as T×H×W×3 uint8 RGB, got shape {frames.shape} and dtype {frames.dtype}")
+        T, H, W = frames.shape[:3]
+        q = np.asarray(queries, dtype=np.float64).reshape(-1, 2)
+        n = len(q)
+        if mask is not None:
+            mask = np.asarray(mask, bool)
+            if mask.shape != (H, W):
+                raise ValueError(f"expected the object mask of the frames' size {H}x{W}, got {mask.shape}")
+        ok0 = np.all(np.isfinite(q), axis=1) & (q[:, 0] >= 0) & (q[:, 0] <= W - 1) & (q[:, 1] >= 0) & (q[:, 1] <= H - 1)
+        t_start = time.perf_counter()
+        sup = self._support_points(q, ok0, mask, H, W)
+        P = np.concatenate([np.where(ok0[:, None], q, 0.0), sup])             # all tracked points
+        N = len(P)
+        started = np.concatenate([ok0, np.ones(len(sup), bool)])
+        nbr = self._neighbour_table(P, self.neighbours)
+        nbr = np.where(started[np.maximum(nbr, 0)] & (nbr >= 0), nbr, -1)
+
+        s = min(1.0, self.long_side / max(H, W))
+        size = (max(1, round(W * s)), max(1, round(H * s)))
+        scale = np.array([size[0] / W, size[1] / H])
+        dis = cv2.DISOpticalFlow_create(_PRESETS[self.preset])
+        lk = dict(winSize=(self.lk_win, self.lk_win), maxLevel=3, minEigThreshold=1e-4, flags=cv2.OPTFLOW_LK_GET_MIN_EIGENVALS,
+                  criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 0.01))
+
+        def gray(rgb):
+            g = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+            return g if size == (W, H) else cv2.resize(g, size, interpolation=cv2.INTER_AREA)
+
+        region0 = mask if mask is not None else _hull_mask(P[started], (H, W))
+        obj_size = float(np.sqrt(max(region0.sum(), 1)))
+        # background grid (working px) and the dilation that keeps it off the object and the hand near it
+        bg_step = max(4.0, np.sqrt(size[0] * size[1] / max(self.background, 1)))
+        gv, gu = np.mgrid[bg_step / 2:size[1]:bg_step, bg_step / 2:size[0]:bg_step]
+        bg_grid = np.stack([gu.ravel(), gv.ravel()], axis=1).astype(np.float32)
+        dil = max(3, int(0.5 * obj_size * s))
+
+        tracks = np.full((T, N, 2), np.nan)
+        visible = np.zeros((T, N), bool)
+        tracks[0] = P
+        visible[0] = started
+        cam_H = np.tile(np.eye(3), (T, 1, 1))
+        counts = {"seen": [int(started[:n].sum())], "reacquired": [0], "background": [0]}
+
+        def colour(rgb, pts_w):
+            # mean CIELAB colour of a 5×5 working-px patch per point (the point's own colour)
+            small = rgb if size == (W, H) else cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+            c = np.round(pts_w).astype(np.int64)
+            off = np.arange(-2, 3)
+            ys = np.clip(c[:, 1, None] + off[None], 0, size[1] - 1)
+            xs = np.clip(c[:, 0, None] + off[None], 0, size[0] - 1)
+            patch = np.ascontiguousarray(small[ys[:, :, None], xs[:, None, :]].reshape(-1, 25, 3))
+            lab = cv2.cvtColor(patch, cv2.COLOR_RGB2LAB).astype(np.float32)
+            ycc = cv2.cvtColor(patch, cv2.COLOR_RGB2YCrCb)
+            # skin: Chai & Ngan's YCrCb rule (Cr 133–173, Cb 77–127) on most of the patch
+            skin = ((ycc[..., 1] >= 133) & (ycc[..., 1] <= 173) & (ycc[..., 2] >= 77) & (ycc[..., 2] <= 127)).mean(axis=1)
+            return (lab * np.array([100 / 255, 1, 1], np.float32)).mean(axis=1), skin >= 0.6
+
+        prev = gray(frames[0])
+        ref = self._patches(prev, P * scale)                                   # last seen patch per point
+        colour0, skin0 = colour(frames[0], P * scale)                          # its colour at frame 0
+        streak = started.astype(np.int64)                                      # frames seen in a row
+        corrected = np.zeros(T, np.int64)
+        seen = started.copy()
+        candidate = np.zeros(N, bool)                                         # re-found by search, to confirm
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=T - 1, desc="track (d2f-motion)", unit="frame", leave=False)
+        for t in range(1, T):
+            cur = gray(frames[t])
+            p = tracks[t - 1]
+            pw = np.where(np.isfinite(p), p, 0.0) * scale
+            if self.flow == "dis":
+                fwd = dis.calc(prev, cur, None)
+                bwd = dis.calc(cur, prev, None)
+                disp = bilinear(fwd, pw) / scale
+                p1 = p + disp
+                back = bilinear(bwd, p1 * scale) / scale
+                fb = np.linalg.norm(p1 + back - p, axis=1)
+            else:  # pyramidal Lucas–Kanade on the points (and the background grid), forward and backward
+                allp = np.concatenate([pw, bg_grid.astype(np.float64)]).astype(np.float32).reshape(-1, 1, 2)
+                q1, st1, _ = cv2.calcOpticalFlowPyrLK(prev, cur, allp, None, **lk)
+                qb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, q1, None, **lk)
+                q1, qb = q1.reshape(-1, 2).astype(np.float64), qb.reshape(-1, 2).astype(np.float64)
+                okl = (st1.ravel() == 1) & (st2.ravel() == 1)
+                fbw = np.where(okl, np.linalg.norm(qb - allp.reshape(-1, 2), axis=1), np.inf)
+                disp = (q1[:N] - pw) / scale
+                p1 = p + disp
+                fb = fbw[:N] / scale.mean()
+                bg_disp = np.where((fbw[N:] <= 1.0)[:, None], q1[N:] - bg_grid, np.nan)
+            mag = np.linalg.norm(disp, axis=1)
+            fb_ok = fb <= self.fb_px + self.fb_rel * mag
+            inside = (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
+
+            # the camera: a homography of the background's flow, off the object's current region
+            obj_now = np.zeros((size[1], size[0]), np.uint8)
+            vis_pts = p[seen & started] if (seen & started).sum() >= 3 else p[started]
+            if len(vis_pts) >= 3:
+                cv2.fillConvexPoly(obj_now, cv2.convexHull(np.round(vis_pts * scale).astype(np.int32)), 1)
+            obj_now = cv2.dilate(obj_now, np.ones((3, 3), np.uint8), iterations=dil).astype(bool)
+            gi = np.round(bg_grid).astype(int)
+            bgk = ~obj_now[np.clip(gi[:, 1], 0, size[1] - 1), np.clip(gi[:, 0], 0, size[0] - 1)]
+            Hs = np.eye(3)
+            if self.flow != "dis":
+                bgk &= np.all(np.isfinite(bg_disp), axis=1)
+            if bgk.sum() >= 12:
+                src = bg_grid[bgk]
+                dst = src + (bilinear(fwd, src.astype(np.float64)) if self.flow == "dis" else bg_disp[bgk]).astype(np.float32)
+                Hm, inl = cv2.findHomography(src, dst, cv2.RANSAC, 1.0)
+                if Hm is not None and np.all(np.isfinite(Hm)):
+                    S = np.diag([scale[0], scale[1], 1.0])
+                    Hs = np.linalg.inv(S) @ Hm @ S                             # full-resolution pixels
+                counts["background"].append(int(bgk.sum()))
+            else:
+                counts["background"].append(0)
+            cam_H[t] = Hs @ cam_H[t - 1]
+
+            # fallbacks: a similarity of all seen object points, else the background's motion
+            ph = np.concatenate([p, np.ones((N, 1))], axis=1) @ Hs.T
+            fallback = ph[:, :2] / ph[:, 2:3] - p
+            reliable = seen & fb_ok & started
+            # (only with a fifth of the object behind it: a few survivors on the hand must not drag the rest)
+            if reliable.sum() >= max(6, self.carry_share * started.sum()):
+                A, _ = cv2.estimateAffinePartial2D(p[reliable].astype(np.float32), p1[reliable].astype(np.float32),
+                                                   method=cv2.RANSAC, ransacReprojThreshold=2.0)
+                if A is not None:
+                    fallback = p @ A[:, :2].T + A[:, 2] - p
+            pred = self._predict(p, disp, reliable, nbr, fallback)
+            pmag = np.linalg.norm(pred, axis=1)
+            consistent = np.linalg.norm(disp - pred, axis=1) <= self.consistency_px + self.consistency_rel * pmag
+
+            flow_ok = fb_ok & consistent & inside & started
+            flat_ref = ref.reshape(N, -1).std(axis=1) < 3.0
+            ncc = np.zeros(N)
+            if flow_ok.any():
+                idx = np.nonzero(flow_ok)[0]
+                ncc[idx] = self._ncc(self._patches(cur, p1[idx] * scale), ref[idx])
+            thr = np.where(seen, self.ncc_seen, self.ncc_reacquire)
+            now = flow_ok & (ncc >= thr)
+            # a flat patch is no evidence that a point came back (it matches any flat surface)
+            now &= seen | candidate | ~flat_ref
+            # the object keeps its colour: a point that slid onto the background or the hand does not
+            # and a hand over a point (skin where the point's own colour was not) hides it
+            if now.any() and (self.colour_de > 0 or self.hand_mask):
+                idx = np.nonzero(now)[0]
+                col, skin = colour(frames[t], p1[idx] * scale)
+                if self.colour_de > 0:
+                    now[idx[np.linalg.norm(col - colour0[idx], axis=1) > self.colour_de]] = False
+                if self.hand_mask:
+                    now[idx[skin & ~skin0[idx]]] = False
+            streak = np.where(now, streak + 1, 0)
+            reacq = now & ~seen
+            new = np.where(now[:, None], p1, p + pred)
+            new[~started] = np.nan
+            tracks[t] = new
+            # a point that comes back is reported once it has been seen ``confirm`` frames in a row
+            visible[t] = now & (visible[t - 1] | (streak >= self.confirm))
+            # the reference follows a slow change of appearance, not a sudden one (an occluder's edge)
+            renew = now & (ncc >= self.ncc_renew)
+            if renew.any():
+                ref[renew] = self._patches(cur, new[renew] * scale)
+            seen = now
+            candidate[:] = False
+
+            # re-acquisition: a carried point looks for its reference patch near the model's estimate; a
+            # match that its carried neighbours agree with moves it there, a candidate the flow, the
+            # patch and the colour must confirm from the next step on
+            if self.search_every > 0 and t % self.search_every == 0:
+                corr = self._corrections(cur, new, ref, started & ~seen, nbr, scale, W, H)
+                moved = np.all(np.isfinite(corr), axis=1)
+                tracks[t, moved] = new[moved] + corr[moved]
+                candidate[moved] = True
+                corrected[t] = int(moved[:n].sum())
+            counts["seen"].append(int(now[:n].sum()))
+            counts["reacquired"].append(int(reacq[:n].sum()))
+            prev = cur
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        counts["corrected"] = corrected.tolist()
+        self.diagnostics = {"camera_homographies": cam_H, "num_support": int(len(sup)), "counts": counts,
+                            "working_size": list(size), "time_s": time.perf_counter() - t_start}
+        out_t, out_v = tracks[:, :n].copy(), visible[:, :n].copy()
+        out_t[:, ~ok0] = np.nan
+        out_v[:, ~ok0] = False
+        return out_t, out_v
+
+    def _corrections(self, img, pos, refs, which, nbr, scale, W, H) -> np.ndarray:
+        """Re-acquisition moves (N, 2) [full px, NaN: none] of the points in ``which`` (the carried
+        ones): each one's reference patch searched within ``search_px`` of ``pos``; a match
+        (≥ ``ncc_reacquire``, the patch not flat) is kept unless the matches of its carried neighbours
+        move elsewhere (more than ``agree_px`` from their median)."""
+        N = len(pos)
+        inside = which & (pos[:, 0] >= 0) & (pos[:, 0] <= W - 1) & (pos[:, 1] >= 0) & (pos[:, 1] <= H - 1)
+        idx = np.nonzero(inside)[0]
+        raw = np.full((N, 2), np.nan)
+        if idx.size:
+            raw[idx] = self._search(img, pos[idx] * scale, refs[idx], self.search_px * scale.mean()) / scale - pos[idx]
+        valid = (nbr >= 0)
+        j = np.where(valid, nbr, 0)
+        d = np.where(valid[..., None], raw[j], np.nan)
+        have = np.all(np.isfinite(d), axis=2).sum(axis=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(d, axis=1)
+        own = np.all(np.isfinite(raw), axis=1)
+        ok = own & ((have < 2) | (np.linalg.norm(raw - med, axis=1) <= self.agree_px))
+        out = np.full((N, 2), np.nan)
+        out[ok] = raw[ok]
+        return out
+
+    def _search(self, img: np.ndarray, centres_w: np.ndarray, refs: np.ndarray, radius_w: float) -> np.ndarray:
+        """Best match [working px] of each reference patch within ``radius_w`` of its centre (NaN where
+        the best normalised correlation is below ``ncc_reacquire`` or the patch is flat)."""
+        h, w = img.shape
+        r = self.patch // 2
+        R = int(np.ceil(radius_w))
+        out = np.full((len(centres_w), 2), np.nan)
+        img = img.astype(np.float32)
+        for k, (c, tpl) in enumerate(zip(np.round(centres_w).astype(int), refs)):
+            if tpl.std() < 3.0:
+                continue  # a flat patch matches anywhere: no evidence
+            x0, y0 = max(0, c[0] - R - r), max(0, c[1] - R - r)
+            x1, y1 = min(w, c[0] + R + r + 1), min(h, c[1] + R + r + 1)
+            if x1 - x0 < self.patch or y1 - y0 < self.patch:
+                continue
+            res = cv2.matchTemplate(img[y0:y1, x0:x1], tpl, cv2.TM_CCOEFF_NORMED)
+            _, best, _, loc = cv2.minMaxLoc(res)
+            if best >= self.ncc_reacquire:
+                # sub-pixel peak by a parabola through the neighbours
+                lx, ly = loc
+                dx = dy = 0.0
+                if 0 < lx < res.shape[1] - 1:
+                    a, b, c2 = res[ly, lx - 1], res[ly, lx], res[ly, lx + 1]
+                    den = a - 2 * b + c2
+                    dx = 0.5 * (a - c2) / den if den < 0 else 0.0
+                if 0 < ly < res.shape[0] - 1:
+                    a, b, c2 = res[ly - 1, lx], res[ly, lx], res[ly + 1, lx]
+                    den = a - 2 * b + c2
+                    dy = 0.5 * (a - c2) / den if den < 0 else 0.0
+                out[k] = (x0 + lx + dx + r, y0 + ly + dy + r)
+        return out
