@@ -1079,3 +1079,31 @@ TARGETS: dict[str, Target] = {t.name: t for t in [
     Target("sim_state", sim_state_cases(), run_sim_state, known=_sim_known, weight=0.3, hang_s=20.0),
     Target("cli", cli_cases(), run_cli, weight=0.5),
 ]}
+
+
+# --- the harness's own check (D2F_FUZZ_SELFTEST=1): a target that does each forbidden thing ------------
+
+def run_selftest(_case) -> str:
+    """Cycles through ok, foreign, NaN with OK, a crash and a hang, counting across the worker restarts
+    (a file per campaign: the workers' parent)."""
+    import signal
+    import time
+
+    counter = Path(tempfile.gettempdir()) / f"d2f-fuzz-selftest-{os.getppid()}"
+    k = int(counter.read_text()) if counter.is_file() else 0
+    counter.write_text(str(k + 1))
+    k %= 5
+    if k == 1:
+        raise KeyError("a foreign exception")
+    if k == 2:
+        raise NanWithOk("NaN with OK")
+    if k == 3:
+        os.kill(os.getpid(), signal.SIGSEGV)
+    if k == 4:
+        time.sleep(1000)
+    return "ok"
+
+
+if os.environ.get("D2F_FUZZ_SELFTEST") == "1":
+    TARGETS["selftest"] = Target("selftest", st.integers(0, 4), run_selftest, hang_s=1.0)
+
