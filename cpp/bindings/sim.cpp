@@ -42,6 +42,12 @@ Eigen::Vector3d to_vec3(const VectorRef& v, const char* name) {
   return v;
 }
 
+// WorldState values: a real 1-D array-like (check_real_array), as a std::vector.
+std::vector<double> values_from(py::handle obj) {
+  const auto a = real_array<double>(obj, 1, 1, "values");
+  return std::vector<double>(a.data(), a.data() + a.shape(0));
+}
+
 // A numpy view of a vector member of an image, kept alive by the image.
 template <typename T>
 py::array view(std::vector<T>& data, std::vector<py::ssize_t> shape, py::handle owner) {
@@ -133,8 +139,8 @@ void bind_sim(py::module_& parent) {
 
   py::class_<WorldState>(m, "WorldState", "Full dynamic state of a World (opaque values) and its world's layout "
                                           "fingerprint (0: unknown, not checked); picklable.")
-      .def(py::init([](double time, std::vector<double> values, std::uint64_t layout) {
-             return WorldState{time, std::move(values), layout};
+      .def(py::init([](double time, const py::object& values, std::uint64_t layout) {
+             return WorldState{time, values_from(values), layout};
            }),
            py::arg("time"), py::arg("values"), py::arg("layout") = 0)
       .def_readonly("time", &WorldState::time)
@@ -143,7 +149,7 @@ void bind_sim(py::module_& parent) {
       .def(py::pickle([](const WorldState& s) { return py::make_tuple(s.time, s.values, s.layout); },
                       [](py::tuple t) {
                         if (t.size() != 2 && t.size() != 3) throw std::invalid_argument("WorldState: expected (time, values[, layout])");
-                        return WorldState{t[0].cast<double>(), t[1].cast<std::vector<double>>(),
+                        return WorldState{t[0].cast<double>(), values_from(t[1]),
                                           t.size() == 3 ? t[2].cast<std::uint64_t>() : 0};
                       }));
 

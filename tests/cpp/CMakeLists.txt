@@ -5,7 +5,10 @@ include(GoogleTest)
 # d2f_add_test(name source...): a GoogleTest binary linked to d2f_core, registered with ctest.
 function(d2f_add_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE d2f_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+  if(NOT D2F_TEST_LIBRARY)
+    set(D2F_TEST_LIBRARY d2f_core)
+  endif()
+  target_link_libraries(${name} PRIVATE ${D2F_TEST_LIBRARY} Eigen3::Eigen GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     D2F_ROBOTS_DIR="${D2F_ROBOTS_DIR}" D2F_FIXTURES_DIR="${D2F_FIXTURES_DIR}")
@@ -26,7 +29,10 @@ d2f_add_test(test_sim_alloc sim/test_no_alloc.cpp)
 target_compile_definitions(test_sim_alloc PRIVATE D2F_SCENES_DIR="${CMAKE_SOURCE_DIR}/scenes" BT_USE_DOUBLE_PRECISION)
 target_include_directories(test_sim_alloc SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 # Control: the C face (its binary counts allocations), and an out-of-tree consumer of the installed package.
+# It needs only the controller library, so the TSan build of the plan slot is quick.
+set(D2F_TEST_LIBRARY d2f_control)
 d2f_add_test(test_control control/test_control.cpp)
+unset(D2F_TEST_LIBRARY)
 d2f_add_test(test_cloud cloud/test_cloud.cpp cloud/test_cloud_hardening.cpp)
 add_test(NAME control.find_package_consumer
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR})

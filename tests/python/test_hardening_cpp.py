@@ -190,3 +190,14 @@ def test_sim_reproducers_raise():
     with pytest.raises(ValueError, match="the step count"):
         world.restore_state(_core.sim.WorldState(state.time, bad_steps, 0))
     world.restore_state(state)
+
+
+def test_world_state_values_refuse_complex_and_strings():
+    with pytest.raises(ValueError, match="expected values with a real"):
+        _core.sim.WorldState(0.0, np.ones(4, dtype=complex))
+    with pytest.raises(ValueError, match="expected values with a real"):
+        _core.sim.WorldState(0.0, ["1", "2"])
+    with pytest.raises(ValueError, match="with 1 dimension, got 2"):
+        _core.sim.WorldState(0.0, np.ones((2, 2)))
+    s = _core.sim.WorldState(0.5, [1, 2.5], 7)
+    np.testing.assert_array_equal(s.values, [1.0, 2.5])

@@ -17,8 +17,10 @@ void check_urdf_text(const std::string& xml, const std::string& origin);
 
 /// Refuses what would make a tree walk hang or a chain compute NaN: a joint whose parent is its own
 /// child, a link that is the child of two joints, a cycle of joints, a moving joint whose axis is
-/// zero or not finite, non-finite joint origins, and velocity or effort limits that are not > 0
-/// (URDF requires both attributes; urdfdom reads a missing one as 0, so 0 is refused too).
+/// zero or not finite, non-finite joint origins, and velocity or effort limits that are not > 0.
+/// URDF requires both attributes of <limit> and urdfdom refuses a <limit> without them, so 0 is an
+/// explicit zero, not "not given": it was read as "unlimited" before and is refused now. (A
+/// continuous joint without <limit> stays unlimited.)
 void check_urdf_model(const urdf::ModelInterface& model, const std::string& origin);
 
 }  // namespace d2f::kin::detail

@@ -57,8 +57,11 @@ struct IkResult {
 class RobotModel {
  public:
   /// Loads the chain `base` → `tip` from a URDF file.
-  /// @throws std::invalid_argument if the file is missing or unreadable, the URDF is malformed, a
-  ///   link is unknown, or `base` is not an ancestor of `tip`; the message names the problem.
+  /// @throws std::invalid_argument if the file is missing or unreadable, the URDF is malformed (also:
+  ///   nested deeper than 100 elements, a joint whose parent is its child, a link with two parent
+  ///   joints, a cycle, a moving joint with a zero or non-finite axis, a velocity or effort limit
+  ///   that is not > 0), a link is unknown, or `base` is not an ancestor of `tip`; the message names
+  ///   the problem.
   static RobotModel from_urdf_file(const std::string& path, const std::string& base, const std::string& tip);
 
   /// Loads the chain `base` → `tip` from URDF text. @throws as `from_urdf_file`.
@@ -86,9 +89,9 @@ class RobotModel {
   const Eigen::VectorXd& lower() const;
   /// (N) upper position limits [rad or m]; +∞ for continuous joints.
   const Eigen::VectorXd& upper() const;
-  /// (N) velocity limits [rad/s or m/s] from the URDF.
+  /// (N) velocity limits [rad/s or m/s] from the URDF; +inf for a continuous joint without <limit>.
   const Eigen::VectorXd& velocity_limits() const;
-  /// (N) effort limits [N·m or N] from the URDF.
+  /// (N) effort limits [N·m or N] from the URDF; +inf for a continuous joint without <limit>.
   const Eigen::VectorXd& effort_limits() const;
   /// True when moving joint `joint` (0-based) is prismatic, false when revolute or continuous.
   /// @throws std::invalid_argument if `joint` is out of range.
