@@ -201,3 +201,35 @@ def test_world_state_values_refuse_complex_and_strings():
         _core.sim.WorldState(0.0, np.ones((2, 2)))
     s = _core.sim.WorldState(0.5, [1, 2.5], 7)
     np.testing.assert_array_equal(s.values, [1.0, 2.5])
+
+
+def _write_d2ftraj(path, times, positions, lower, upper):
+    """The controller's trajectory file (d2f/control.h, d2f_trajectory_save), written here by hand."""
+    import struct
+    import zlib
+
+    times, positions = np.asarray(times, float), np.asarray(positions, float)
+    count, dof = positions.shape
+    body = b"D2FTRAJ\0" + struct.pack("<IIQ", 1, dof, count) + times.tobytes() + positions.tobytes()
+    body += np.asarray(lower, float).tobytes() + np.asarray(upper, float).tobytes()
+    path.write_bytes(body + struct.pack("<I", zlib.crc32(body)))
+
+
+def test_the_controller_example_refuses_a_plan_that_starts_away_from_the_arm(tmp_path):
+    from pathlib import Path
+
+    exe = Path(__file__).resolve().parents[2] / "build" / "examples" / "example_controller_loop"
+    if not exe.exists():
+        pytest.skip(f"{exe} is not built")
+    q_arm = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483])  # bread_in_bowl.yaml
+    lower, upper = np.full(7, -4.0), np.full(7, 4.0)
+    near = np.stack([q_arm, q_arm + 0.1])
+    far = near.copy()
+    far[0, 3] += 1.6  # the new user's plan: 1.6 rad away on joint 4
+    _write_d2ftraj(tmp_path / "far.d2ftraj", [0.0, 2.0], far, lower, upper)
+    out = subprocess.run([str(exe), str(tmp_path / "far.d2ftraj")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert "plan refused: D2F_ERR_START, it starts 1.600 rad from the arm" in out.stderr
+    _write_d2ftraj(tmp_path / "near.d2ftraj", [0.0, 2.0], near, lower, upper)
+    out = subprocess.run([str(exe), str(tmp_path / "near.d2ftraj")], capture_output=True, text=True, timeout=120)
+    assert "plan refused" not in out.stderr, out.stderr
