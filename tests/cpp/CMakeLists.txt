@@ -34,5 +34,6 @@ set(D2F_TEST_LIBRARY d2f_control)
 d2f_add_test(test_control control/test_control.cpp)
 unset(D2F_TEST_LIBRARY)
 d2f_add_test(test_cloud cloud/test_cloud.cpp cloud/test_cloud_hardening.cpp)
+string(JOIN " " D2F_CONSUMER_FLAGS ${D2F_SANITIZER_FLAGS})
 add_test(NAME control.find_package_consumer
-         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR})
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/control/run_consumer.sh ${PROJECT_BINARY_DIR} "${D2F_CONSUMER_FLAGS}")
