@@ -11,8 +11,7 @@ import numpy as np
 
 from d2f import _core
 from d2f._options import make_options
-from d2f._core import (GraspCandidate, GraspOptions, GraspView, PlaneFit, crop_box, estimate_normals, knn,
-                       remove_outliers)
+from d2f._core import GraspCandidate, GraspOptions, GraspView, PlaneFit
 
 __all__ = [
     "GraspCandidate",
@@ -38,9 +37,48 @@ def _points(a, name: str) -> np.ndarray:
     return a
 
 
+def _vector3(v, name: str) -> np.ndarray:
+    from d2f._arrays import real_array
+
+    v = real_array(v, name)
+    if v.shape != (3,):
+        raise ValueError(f"expected {name} of shape (3,), got {v.shape}")
+    return v
+
+
+def _int(value, name: str) -> int:
+    from d2f._arrays import count
+
+    return count(value, name, -(2**31), 2**31 - 1)  # the C++ int; its own checks say what is valid
+
+
+def crop_box(points, lower, upper) -> list[int]:
+    """Indices of the ``points`` (N, 3) [m] inside the axis-aligned box [lower, upper] (3,) [m]."""
+    return _core.crop_box(_points(points, "points"), _vector3(lower, "lower"), _vector3(upper, "upper"))
+
+
+def knn(points, queries, k: int):
+    """(indices (M, k) int32, distances (M, k) [m]) of the ``k`` nearest ``points`` (N, 3) to each query (M, 3)."""
+    return _core.knn(_points(points, "points"), _points(queries, "queries"), _int(k, "k"))
+
+
+def estimate_normals(points, k: int, viewpoint) -> np.ndarray:
+    """(N, 3) unit normals by PCA over the ``k`` nearest neighbours, turned towards ``viewpoint`` (3,) [m]."""
+    return _core.estimate_normals(_points(points, "points"), _int(k, "k"), _vector3(viewpoint, "viewpoint"))
+
+
+def remove_outliers(points, k: int = 20, std_ratio: float = 2.0) -> list[int]:
+    """Indices of the ``points`` kept by the statistical outlier filter (mean distance to ``k`` neighbours
+    within ``std_ratio`` standard deviations)."""
+    return _core.remove_outliers(_points(points, "points"), _int(k, "k"), std_ratio)
+
+
 def voxel_downsample(points, voxel: float = 0.015, seed: int = 0) -> np.ndarray:
     """Indices of one random point per occupied cube of side ``voxel`` [m] (paper: 1.5 cm)."""
-    return np.asarray(_core.voxel_downsample(_points(points, "points"), voxel, seed), dtype=np.int64)
+    from d2f._arrays import count
+
+    return np.asarray(_core.voxel_downsample(_points(points, "points"), voxel, count(seed, "seed", 0, 2**64 - 1)),
+                      dtype=np.int64)
 
 
 def fit_plane(points, distance_threshold: float = 0.005, max_iterations: int = 1000, seed: int = 0,
@@ -61,7 +99,10 @@ def fit_plane(points, distance_threshold: float = 0.005, max_iterations: int = 1
         axis = real_array(axis, "axis")
         if axis.shape != (3,):
             raise ValueError(f"expected axis of shape (3,), got {axis.shape}")
-    return _core.fit_plane(points, distance_threshold, max_iterations, seed, axis=axis,
+    from d2f._arrays import count
+
+    return _core.fit_plane(points, distance_threshold, _int(max_iterations, "max_iterations"),
+                           count(seed, "seed", 0, 2**64 - 1), axis=axis,
                            max_angle=float(np.radians(max_angle_deg)))
 
 

@@ -610,8 +610,9 @@ def run_cloud(c) -> str:
         out = np.asarray(cloud.crop_box(p, c["lower"], c["upper"]))
         lo, hi = np.asarray(c["lower"]), np.asarray(c["upper"])
         if lo.dtype.kind in "biuf" and hi.dtype.kind in "biuf" and lo.shape == hi.shape == (3,):
-            if not (np.isfinite(lo.astype(float)).all() and np.isfinite(hi.astype(float)).all() and (lo <= hi).all()):
-                raise Accepted("a NaN, infinite or inverted box")
+            lo, hi = lo.astype(float), hi.astype(float)
+            if np.isnan(lo).any() or np.isnan(hi).any() or (lo > hi).any():  # an infinite side is a half-open box
+                raise Accepted("a NaN or inverted box")
         if out.size and (out.min() < 0 or out.max() >= n):
             raise NanWithOk("index out of range")
     elif fn == "knn":
@@ -905,10 +906,11 @@ def _scene_known(c, kind):
 @st.composite
 def sim_state_cases(draw):
     return {"fn": draw(st.sampled_from(["restore_state", "render"])),
-            "values": draw(st.sampled_from(["random", "scaled", "nan", "shorter"])),
-            "scale": draw(floats),
-            "K": draw(arrays(st.sampled_from([(3, 3), (3, 3), (2, 3)]))),
-            "size": draw(st.tuples(st.sampled_from([1, 8, 0, -1, 2**31, 2**40]), st.sampled_from([1, 6, 0]))),
+            "values": draw(st.sampled_from(["same", "random", "scaled", "nan", "shorter"])),
+            "scale": draw(st.one_of(st.just(1.0), floats)),
+            "K": draw(st.one_of(st.just(np.array([[8.0, 0, 4], [0, 8, 3], [0, 0, 1]])),
+                                arrays(st.sampled_from([(3, 3), (3, 3), (2, 3)])))),
+            "size": draw(st.tuples(st.sampled_from([8, 8, 1, 0, -1, 2**31, 2**40]), st.sampled_from([6, 6, 1, 0]))),
             "seed": draw(st.integers(0, 2**32 - 1))}
 
 
@@ -934,7 +936,9 @@ def run_sim_state(c) -> str:
         s = w.save_state()
         v = np.asarray(s.values, dtype=np.float64)
         rng = np.random.default_rng(c["seed"])
-        if c["values"] == "random":
+        if c["values"] == "same":
+            pass
+        elif c["values"] == "random":
             v = rng.normal(size=v.shape) * 10
         elif c["values"] == "scaled":
             with np.errstate(all="ignore"):
