@@ -79,7 +79,8 @@ def add_object_arguments(g) -> None:
 def _common(p) -> None:
     from d2f.plan.align import MAX_STEPS
 
-    p.add_argument("--seed", type=seed, default=0)
+    p.add_argument("--seed", type=seed, default=0, help="the scene's seed (d2f eval: trial k uses seed + k; "
+                                                         "--task push_t: the scene seed of d2f run, the first planner seed of d2f eval)")
     p.add_argument("--frames", type=count(2, MAX_FRAMES), default=40, help="dreamed video length")
     p.add_argument("--num-points", type=count(1, MAX_POINTS), default=600, help="flow query points")
     p.add_argument("--steps", type=count(2, MAX_STEPS), default=48, help="plan steps")

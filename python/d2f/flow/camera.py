@@ -86,7 +86,11 @@ class Camera:
     def load(cls, path: str | Path) -> "Camera":
         from d2f._json import read_json
 
-        return cls.from_dict(read_json(path, "camera file"))
+        d = read_json(path, "camera file")
+        try:
+            return cls.from_dict(d)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
 
     def to_dict(self) -> dict:
         return {"width": self.width, "height": self.height, "K": self.K.tolist(), "T_robot_cam": self.T_robot_cam.tolist()}
