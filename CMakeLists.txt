@@ -18,7 +18,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # Sanitizers for the C++ tests (`make sanitize`, presets asan and tsan in CMakePresets.json):
-# "address" = ASan + UBSan (every UB check, none recovers), "thread" = TSan. In its own build tree.
+# "address" = ASan + UBSan (GCC's -fsanitize=undefined set, none recovers), "thread" = TSan. Each in
+# its own build tree.
 set(D2F_SANITIZE "" CACHE STRING "Sanitizers: '' (none), 'address' (ASan+UBSan) or 'thread' (TSan)")
 set_property(CACHE D2F_SANITIZE PROPERTY STRINGS "" address thread)
 if(D2F_SANITIZE STREQUAL "address")

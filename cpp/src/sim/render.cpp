@@ -41,16 +41,19 @@ const Lattice& lattice_table() {
 }
 
 inline float lattice(const Lattice& L, std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
-  const int a = L.perm[(x + static_cast<std::int32_t>(seed * 37u)) & 255];
-  const int b = L.perm[(a + y) & 255];
-  return L.value[L.perm[(b + z) & 255]];
+  // Unsigned arithmetic: only the low 8 bits matter, and signed overflow would be undefined.
+  const std::uint32_t a = L.perm[(static_cast<std::uint32_t>(x) + seed * 37u) & 255u];
+  const std::uint32_t b = L.perm[(a + static_cast<std::uint32_t>(y)) & 255u];
+  return L.value[L.perm[(b + static_cast<std::uint32_t>(z)) & 255u]];
 }
 
 // Trilinear value noise in [0, 1].
 float value_noise(const Eigen::Vector3f& p, std::uint32_t seed) {
   const Lattice& L = lattice_table();
   const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-  const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy), iz = static_cast<std::int32_t>(fz);
+  // The lattice repeats every 256 cells: reduce first, so the float → int cast is always in range.
+  const auto ix = static_cast<std::int32_t>(std::fmod(fx, 256.0f)), iy = static_cast<std::int32_t>(std::fmod(fy, 256.0f)),
+             iz = static_cast<std::int32_t>(std::fmod(fz, 256.0f));
   float tx = p.x() - fx, ty = p.y() - fy, tz = p.z() - fz;
   tx = tx * tx * (3 - 2 * tx);
   ty = ty * ty * (3 - 2 * ty);
@@ -74,8 +77,10 @@ Eigen::Vector3f texture_colour(const Material& m, const Eigen::Vector3f& p) {
       return c1;
     case TexturePattern::kChecker: {
       // Checker cells (corners to track) with a little noise so cells are not identical.
-      const int parity = (static_cast<int>(std::floor(q.x() + 1e-3f)) + static_cast<int>(std::floor(q.y() + 1e-3f)) +
-                          static_cast<int>(std::floor(q.z() + 1e-3f))) & 1;
+      // Parity of the cell index sum, in float (fmod is exact), so no float → int cast can overflow.
+      const float cells = std::fmod(std::floor(q.x() + 1e-3f), 2.0f) + std::fmod(std::floor(q.y() + 1e-3f), 2.0f) +
+                          std::fmod(std::floor(q.z() + 1e-3f), 2.0f);
+      const int parity = std::fmod(std::abs(cells), 2.0f) >= 1.0f ? 1 : 0;
       const float n = 0.85f + 0.3f * value_noise(q * 0.5f, m.texture_seed);
       return ((parity ? c1 : c2) * n).cwiseMin(1.0f);
     }
@@ -165,11 +170,14 @@ void Rasterizer::render(const std::vector<RenderItem>& items, const std::vector<
         const int a = 0, b = f, c = f + 1;
         const float area = (px[b] - px[a]) * (py[c] - py[a]) - (py[b] - py[a]) * (px[c] - px[a]);
         if (std::abs(area) < 1e-12f) continue;
-        const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({px[a], px[b], px[c]}))));
-        const int x1 = std::min(W - 1, static_cast<int>(std::floor(std::max({px[a], px[b], px[c]}))));
-        const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({py[a], py[b], py[c]}))));
-        const int y1 = std::min(H - 1, static_cast<int>(std::floor(std::max({py[a], py[b], py[c]}))));
-        if (x0 > x1 || y0 > y1) continue;
+        // The pixel box, clipped to the image in float before the cast (a vertex near the near plane
+        // projects far outside int's range, and that cast would be undefined); NaN fails the test.
+        const float bx0 = std::ceil(std::max(0.0f, std::min({px[a], px[b], px[c]})));
+        const float bx1 = std::floor(std::min(static_cast<float>(W - 1), std::max({px[a], px[b], px[c]})));
+        const float by0 = std::ceil(std::max(0.0f, std::min({py[a], py[b], py[c]})));
+        const float by1 = std::floor(std::min(static_cast<float>(H - 1), std::max({py[a], py[b], py[c]})));
+        if (!(bx0 <= bx1) || !(by0 <= by1)) continue;
+        const int x0 = static_cast<int>(bx0), x1 = static_cast<int>(bx1), y0 = static_cast<int>(by0), y1 = static_cast<int>(by1);
         const float inv = 1.0f / area;
         // Edge functions w_a, w_b, w_c, normalised so they sum to 1; stepped in x.
         const float ea_dx = -(py[c] - py[b]) * inv, eb_dx = -(py[a] - py[c]) * inv;

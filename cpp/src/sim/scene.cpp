@@ -635,6 +635,12 @@ void check_mass(double m, const std::string& where) {
   }
 }
 
+void check_material(const Material& m, const std::string& owner) {
+  if (!(m.texture_scale >= 1e-4 && m.texture_scale <= 1e4)) {
+    throw std::invalid_argument(owner + ": texture_scale " + number(m.texture_scale) + " m must lie in [1e-4, 1e4] m");
+  }
+}
+
 void check_shapes(const std::vector<Shape>& shapes, const std::string& owner) {
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     const Shape& s = shapes[i];
@@ -673,16 +679,19 @@ void check_scene(const Scene& scene) {
     const std::string where = "body '" + b.name + "'";
     if (!b.is_static) check_mass(b.mass, where);
     check_shapes(b.shapes, where);
+    check_material(b.material, where);
     check_position(b.pose, where);
   }
   for (const Articulation& a : scene.articulations) {
     const std::string where = "articulation '" + a.name + "'";
     if (!a.fixed_base) check_mass(a.base_mass, where + " base");
     check_shapes(a.base_shapes, where + " base");
+    check_material(a.base_material, where + " base");
     check_position(a.pose, where);
     for (const Link& l : a.links) {
       check_mass(l.mass, where + " link '" + l.name + "'");
       check_shapes(l.shapes, where + " link '" + l.name + "'");
+      check_material(l.material, where + " link '" + l.name + "'");
       check_position(l.joint.origin, where + " link '" + l.name + "' joint origin");
     }
   }

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -70,6 +71,23 @@ TEST(SimHardening, ASingularOrNonPinholeCameraIsRefused) {
   Camera far = c;
   far.far = 1e300;
   EXPECT_REFUSED(w.render(far), "near < far");
+}
+
+// Vertices just past the near plane project far beyond int's range (fx up to 1e7 is accepted): the
+// rasteriser clips its pixel boxes in float before any cast (before, a cast out of int's range: UB).
+TEST(SimHardening, ExtremeProjectionsRenderWithoutOverflow) {
+  World w = World::from_scene(parse_scene(scene_with("[0.05, 0.05, 0.05]")), 0);
+  Camera c;
+  c.width = 16;
+  c.height = 16;
+  c.K << 1e7, 0, 8, 0, 1e7, 8, 0, 0, 1;
+  c.near = 0.001;
+  c.T_robot_cam = look_at(Eigen::Vector3d(0.03, 0.2, 0.1), Eigen::Vector3d(0.0, 0.0, 0.1), Eigen::Vector3d::UnitZ());
+  const RgbdImage img = w.render(c);
+  for (const float d : img.depth) EXPECT_TRUE(std::isfinite(d) && d >= 0.0f);
+  Scene s = parse_scene(scene_with("[0.05, 0.05, 0.05]"));
+  s.bodies[1].material.texture_scale = 1e-300;  // q = p / scale would be inf in float
+  EXPECT_REFUSED(World::from_scene(s, 0), "texture_scale");
 }
 
 TEST(SimHardening, RestoreStateRefusesValuesTheWorldCannotHold) {
