@@ -187,3 +187,13 @@ def test_on_a_real_generated_clip_better_than_lk_and_nothing_left_behind():
     # the can ends inside the bin: none of its points may be left visible on the background
     s = survival(tracks, vis, ann)
     assert s["gt_visible_last"] == 0 and s["num_visible_last"] == 0, s
+
+
+def test_the_same_video_tracks_the_same():
+    frames, Ms = _video(lambda t: _render((150, 120), 0.0, bar_x=(60 + 8 * (t - 4)) if 4 <= t <= 30 else None), 36)
+    q = _truth(Ms, LOCAL)[0]
+    tr = MotionTracker(max_search=3)  # few searches per frame: the turn order matters
+    a, va = tr.track(frames, q)
+    b, vb = tr.track(frames, q)
+    np.testing.assert_array_equal(va, vb)
+    np.testing.assert_array_equal(np.nan_to_num(a), np.nan_to_num(b))

@@ -5,7 +5,8 @@ Stages, each a small interface with backends (module in brackets):
 1. inputs    video, I0, D0, camera → :class:`FlowInputs`                                     (``inputs``)
 2. localise  → object mask: given mask, box + GrabCut, points + GrabCut, Grounding DINO + SAM 2 (``localize``)
 3. sample    → n query pixels: eroded mask ∧ valid D0, seeded farthest-point sampling in 3D  (``sample``)
-4. track     → 2D tracks + visibility: Lucas–Kanade with forward–backward check, CoTracker3   (``track``)
+4. track     → 2D tracks + visibility: the real-video tracker (``motion``, default), LK, chained DIS,
+               CoTracker3                                                                    (``track``)
 5. depth     → metric depth: provided, Depth Anything V2 + scale-and-shift alignment; rigid PnP (``depth``)
 6. lift      → points (T×n×3) in the robot frame                                             (``lift``)
 7. filter    → movable part (≥ 1 px/frame), part masks, 3D outliers, smoothing               (``filter``)
@@ -27,13 +28,15 @@ from d2f.flow.models import MissingModelError
 from d2f.flow.objectflow import FORMAT_VERSION, ObjectFlow
 from d2f.flow.pipeline import FlowOptions, FlowStages, extract_flow
 from d2f.flow.sample import default_num_points, farthest_point_sampling, sample_queries
-from d2f.flow.track import CoTracker, LucasKanade
+from d2f.flow.motion import MotionTracker
+from d2f.flow.track import DEFAULT_TRACKER, TRACKERS, CoTracker, LucasKanade, make_tracker
 
 __all__ = [
     "Alignment",
     "BoxGrabCut",
     "Camera",
     "CoTracker",
+    "DEFAULT_TRACKER",
     "DepthAnything",
     "FORMAT_VERSION",
     "FlowInputs",
@@ -45,11 +48,13 @@ __all__ = [
     "LucasKanade",
     "MediapipeHand",
     "MissingModelError",
+    "MotionTracker",
     "NoDetectionError",
     "ObjectFlow",
     "PointsGrabCut",
     "ProvidedDepth",
     "Sam2",
+    "TRACKERS",
     "align_scale_shift",
     "apply_part_masks",
     "default_num_points",
@@ -57,6 +62,7 @@ __all__ = [
     "farthest_point_sampling",
     "lift_tracks",
     "make_inputs",
+    "make_tracker",
     "movable_tracks",
     "read_depth",
     "read_image",

@@ -12,8 +12,10 @@ these and returns a :class:`HealthReport` (``usable`` and one check per cause, e
 - ``morphing`` — the object's own tracks stop moving like one body, or their appearance changes: a
   windowed (5-frame) RANSAC affine fit of the visible object tracks, its median residual relative to
   the object's size; a step rotation above 45° between frames (NovaPlan's switch rule); the median
-  colour change (CIELAB ΔE) at the tracked points against their frame-0 colour. The geometric tests
-  are relaxed for objects declared ``deformable``.
+  colour change (CIELAB ΔE) at the tracked points against their frame-0 colour; with the real-video
+  tracker, the share of the points it followed whose colour changed in place within 3 frames (it
+  calls them occluded, so the colour test alone would not see the swap). The geometric tests are
+  relaxed for objects declared ``deformable``.
 - ``hallucination`` — a new, object-sized, still region away from the object (its frame-0 mask and its
   tracks' current hull, dilated by its size, and whatever new is attached to them: the hand holding
   it) that differs from I0, *appeared* (most of it unlike I0
@@ -37,7 +39,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["HealthCheck", "HealthReport", "assess", "THRESHOLDS"]
+__all__ = ["HealthCheck", "HealthReport", "assess", "tracker_evidence", "THRESHOLDS"]
 
 # value thresholds (warn, reject); see the module doc for each value's meaning
 THRESHOLDS = {
@@ -45,6 +47,7 @@ THRESHOLDS = {
     "morphing_residual": (0.04, 0.10),     # windowed affine residual / object size
     "morphing_colour": (15.0, 25.0),       # median CIELAB ΔE of the tracked points from frame 0
     "morphing_step_deg": (30.0, 45.0),     # rotation between consecutive frames (NovaPlan: 45°)
+    "morphing_change": (0.3, 0.5),         # share of the followed points recoloured in place within 3 frames
     "hallucination_area": (0.3, 0.5),      # a new still region's area / the object's area
     "survival_end": (0.3, 0.0),            # visible share at the last frame (warn below; never rejects alone:
     #                                        an object may leave the view or hide under the hand at the end)
@@ -105,10 +108,16 @@ def _runs(flags: np.ndarray) -> list[int]:
 
 
 def assess(frames: np.ndarray, tracks: np.ndarray, visible: np.ndarray, mask0: np.ndarray, *,
-           deformable: bool = False, work_px: int = 640) -> HealthReport:
+           deformable: bool = False, work_px: int = 640, region_px: int = 640,
+           camera_homographies: np.ndarray | None = None, appearance_change: np.ndarray | None = None) -> HealthReport:
     """The health of a flow from its video ``frames`` (T, H, W, 3) uint8 RGB, the 2D ``tracks``
     (T, n, 2) [px] and ``visible`` (T, n) of the object's queried points, and the object's frame-0
-    ``mask0`` (H, W). ValueError for inconsistent shapes or fewer than 2 frames."""
+    ``mask0`` (H, W). ``camera_homographies`` (T, 3, 3), frame 0 → t in full-resolution pixels (the
+    real-video tracker's background model, ``MotionTracker.diagnostics``), replace the check's own
+    background tracking when given; ``appearance_change`` (T,) (the same tracker's share of followed
+    points whose colour changed in place, per frame) adds to the morphing check's evidence: a tracker
+    that hides recoloured points would otherwise hide a morph from the colour test. The point checks run at long side ``work_px``, the region checks
+    (hallucination) at ``region_px``. ValueError for inconsistent shapes or fewer than 2 frames."""
     frames = np.asarray(frames)
     T = frames.shape[0]
     if frames.ndim != 4 or frames.shape[-1] != 3 or T < 2:
@@ -129,9 +138,26 @@ def assess(frames: np.ndarray, tracks: np.ndarray, visible: np.ndarray, mask0: n
     diag = float(np.hypot(small.shape[1], small.shape[2]))
     area = max(float(m0.sum()), 1.0)
     size = float(np.sqrt(area))
-    checks = {"camera_motion": _camera_motion(small, m0, size, diag),
-              "morphing": _morphing(small, tr, visible, size, deformable),
-              "hallucination": _hallucination(small, tr, visible, m0, size, area),
+    if camera_homographies is not None:
+        Hc = np.asarray(camera_homographies, dtype=np.float64)
+        if Hc.shape != (T, 3, 3):
+            raise ValueError(f"expected camera_homographies ({T}, 3, 3), got {Hc.shape}")
+        cam = _camera_from_homographies(Hc, mask0, H, W)
+    else:
+        cam = _camera_motion(small, m0, size, diag)
+    # the region check on a coarser copy (object-sized regions need no detail)
+    g = min(1.0, region_px / max(small.shape[1:3]))
+    if g < 1.0:
+        rs = (max(1, round(small.shape[2] * g)), max(1, round(small.shape[1] * g)))
+        coarse = np.stack([cv2.resize(x, rs, interpolation=cv2.INTER_AREA) for x in small])
+        mc = cv2.resize(m0.astype(np.uint8), rs, interpolation=cv2.INTER_NEAREST).astype(bool)
+    else:
+        coarse, mc, g = small, m0, 1.0
+    area_c = max(float(mc.sum()), 1.0)
+    checks = {"camera_motion": cam,
+              "morphing": _morphing(small, tr, visible, size, deformable, _window_change(appearance_change, T)),
+              "hallucination": _hallucination(coarse, tr * g, visible, mc, float(np.sqrt(area_c)), area_c,
+                                              kernel=max(3, int(round(5 * g)) | 1)),
               "track_survival": _survival(visible),
               "motion": _motion(tracks, visible)}
     return HealthReport(checks)
@@ -170,11 +196,50 @@ def _camera_motion(small, m0, size, diag) -> HealthCheck:
                        "the background moves: the camera is not still" if sev != "ok" else "the background stands still")
 
 
+def tracker_evidence(tracker) -> dict:
+    """What a tracker measured on its last video that `assess` takes: ``camera_homographies`` and
+    ``appearance_change`` (the real-video tracker's ``diagnostics``); empty for other trackers."""
+    d = getattr(tracker, "diagnostics", None) or {}
+    return {k: d[k] for k in ("camera_homographies", "appearance_change") if k in d}
+
+
+def _camera_from_homographies(Hc: np.ndarray, mask0: np.ndarray, H: int, W: int) -> HealthCheck:
+    """The camera check from given frame-0 → t background homographies: the median displacement of a
+    background grid (off the object's frame-0 mask) under each, relative to the image diagonal."""
+    warn, reject = THRESHOLDS["camera_motion"]
+    vv, uu = np.mgrid[H / 16:H:H / 8, W / 16:W:W / 8]
+    g = np.stack([uu.ravel(), vv.ravel()], axis=1)
+    keep = ~mask0[np.clip(g[:, 1].astype(int), 0, H - 1), np.clip(g[:, 0].astype(int), 0, W - 1)]
+    g = g[keep] if keep.sum() >= 4 else g
+    gh = np.concatenate([g, np.ones((len(g), 1))], axis=1)
+    moved = np.einsum("tij,nj->tni", Hc, gh)
+    with np.errstate(all="ignore"):
+        moved = moved[..., :2] / moved[..., 2:3]
+    drift = np.nan_to_num(np.median(np.linalg.norm(moved - g[None], axis=2), axis=1), nan=np.inf)
+    diag = float(np.hypot(H, W))
+    value = float(drift.max() / diag)
+    sev = _grade(value, warn, reject)
+    frames = [int(t) for t in np.nonzero(drift / diag >= (reject if sev == "reject" else warn))[0]] if sev != "ok" else []
+    return HealthCheck(sev, value, [warn, reject], frames,
+                       "the background moves: the camera is not still" if sev != "ok" else "the background stands still")
+
+
 def _lab(img):
     return cv2.cvtColor(img, cv2.COLOR_RGB2LAB).astype(np.float32) * np.array([100 / 255, 1, 1], np.float32) - [0, 128, 128]
 
 
-def _morphing(small, tr, visible, size, deformable) -> HealthCheck:
+def _window_change(change, T: int) -> np.ndarray | None:
+    """Per frame, the appearance change summed over the last 3 frames (a swap that takes a few)."""
+    if change is None:
+        return None
+    c = np.asarray(change, dtype=np.float64)
+    if c.shape != (T,):
+        raise ValueError(f"expected appearance_change ({T},), got {c.shape}")
+    c = np.nan_to_num(c, nan=0.0)
+    return np.convolve(c, np.ones(3), mode="full")[:T]
+
+
+def _morphing(small, tr, visible, size, deformable, change=None) -> HealthCheck:
     T, n = visible.shape
     rw, rr = THRESHOLDS["morphing_residual"]
     cw, cr = THRESHOLDS["morphing_colour"]
@@ -182,17 +247,22 @@ def _morphing(small, tr, visible, size, deformable) -> HealthCheck:
     resid, step, colour = np.zeros(T), np.zeros(T), np.zeros(T)
     h, w = small.shape[1:3]
 
-    def sample(img, uv):
-        u = np.clip(np.round(uv[:, 0]).astype(int), 0, w - 1)
-        v = np.clip(np.round(uv[:, 1]).astype(int), 0, h - 1)
-        return img[v, u]
+    off = np.arange(-2, 3)
 
-    lab = [cv2.GaussianBlur(_lab(x), (5, 5), 0) for x in small]
-    c0 = sample(lab[0], tr[0])
+    def lab_at(img, uv):
+        # mean CIELAB colour of the 5×5 patch at each point (what a 5×5 blur then a lookup gave,
+        # computed only where the points are)
+        c = np.round(np.nan_to_num(uv)).astype(np.int64)
+        ys = np.clip(c[:, 1, None] + off[None], 0, h - 1)
+        xs = np.clip(c[:, 0, None] + off[None], 0, w - 1)
+        patch = np.ascontiguousarray(img[ys[:, :, None], xs[:, None, :]].reshape(-1, 25, 3))
+        return _lab(patch).mean(axis=1)
+
+    c0 = lab_at(small[0], tr[0])
     for t in range(1, T):
         vis = visible[t] & visible[0]
         if vis.sum() >= MIN_POINTS:
-            colour[t] = float(np.median(np.linalg.norm(sample(lab[t], tr[t][vis]) - c0[vis], axis=1)))
+            colour[t] = float(np.median(np.linalg.norm(lab_at(small[t], tr[t][vis]) - c0[vis], axis=1)))
         k = max(0, t - 5)
         both = visible[t] & visible[k]
         if both.sum() >= MIN_POINTS:
@@ -207,24 +277,30 @@ def _morphing(small, tr, visible, size, deformable) -> HealthCheck:
                                                method=cv2.RANSAC, ransacReprojThreshold=3.0)
             if A is not None:
                 step[t] = abs(float(np.degrees(np.arctan2(A[1, 0], A[0, 0]))))
-    sev_c = _grade(colour.max(), cw, cr)
+    aw_, ar_ = THRESHOLDS["morphing_change"]
+    ch = change if change is not None else np.zeros(T)
+    sev_a = _grade(float(ch.max()), aw_, ar_)
+    sev_c = max(_grade(colour.max(), cw, cr), sev_a, key=["ok", "warn", "reject"].index)
     sev_g = "ok" if deformable else max(_grade(resid.max(), rw, rr), _grade(step.max(), sw, sr),
                                         key=["ok", "warn", "reject"].index)
     sev = max(sev_c, sev_g, key=["ok", "warn", "reject"].index)
     why = []
     if sev_c != "ok":
-        why.append(f"the tracked points change colour (median ΔE {colour.max():.1f} from frame 0)")
+        why.append(f"the tracked points change colour (median ΔE {colour.max():.1f} from frame 0"
+                   + (f"; {100 * ch.max():.0f} % of the followed points recoloured in place within 3 frames" if sev_a != "ok" else "")
+                   + ")")
     if sev_g != "ok":
         why.append(f"the object's tracks stop moving as one body (residual {100 * resid.max():.1f} % of its size, "
                    f"step rotation {step.max():.0f}°)")
-    bad = (colour >= (cr if sev_c == "reject" else cw)) | (~np.asarray(deformable, bool) & (resid >= rw))
-    return HealthCheck(sev, float(max(colour.max() / cr, 0.0 if deformable else resid.max() / rr)),
-                       {"colour_dE": [cw, cr], "residual": [rw, rr], "step_deg": [sw, sr]},
+    bad = ((colour >= (cr if sev_c == "reject" else cw)) | (ch >= (ar_ if sev_a == "reject" else aw_))
+           | (~np.asarray(deformable, bool) & (resid >= rw)))
+    return HealthCheck(sev, float(max(colour.max() / cr, ch.max() / ar_, 0.0 if deformable else resid.max() / rr)),
+                       {"colour_dE": [cw, cr], "residual": [rw, rr], "step_deg": [sw, sr], "recoloured": [aw_, ar_]},
                        [int(t) for t in np.nonzero(bad)[0]] if sev != "ok" else [],
                        "; ".join(why) or ("the object keeps its appearance" + ("" if deformable else " and moves as one body")))
 
 
-def _hallucination(small, tr, visible, m0, size, area) -> HealthCheck:
+def _hallucination(small, tr, visible, m0, size, area, kernel: int = 5) -> HealthCheck:
     """New still regions away from the object that *appear* — most of their pixels unlike I0 in one
     frame while almost none were the frame before (a hand or a carried object arrives by moving in;
     a hallucinated object materialises) — and persist."""
@@ -232,15 +308,18 @@ def _hallucination(small, tr, visible, m0, size, area) -> HealthCheck:
     aw, ar = THRESHOLDS["hallucination_area"]
     k = max(3, int(size))
     near0 = cv2.dilate(m0.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=k).astype(bool)
-    ker = np.ones((5, 5), np.uint8)
-    f0 = small[0].astype(np.int16)
+    ker = np.ones((kernel, kernel), np.uint8)  # 5 px at 640 px, scaled with the resolution
     new = np.zeros((T,) + small.shape[1:3], bool)
+    def absmax(a, b):  # per pixel, the largest channel difference (uint8 arithmetic in OpenCV)
+        d = cv2.absdiff(a, b)
+        return np.maximum(np.maximum(d[..., 0], d[..., 1]), d[..., 2])
+
     for t in range(1, T):
-        d = (np.abs(small[t].astype(np.int16) - f0).max(axis=2) > 30).astype(np.uint8)
+        d = (absmax(small[t], small[0]) > 30).astype(np.uint8)
         new[t] = cv2.morphologyEx(cv2.morphologyEx(d, cv2.MORPH_OPEN, ker), cv2.MORPH_CLOSE, ker).astype(bool)
     best, frames, prev, persist = 0.0, [], None, 0
     for t in range(1, T):
-        still = (np.abs(small[t].astype(np.int16) - small[max(0, t - 3)].astype(np.int16)).max(axis=2) <= 10)
+        still = absmax(small[t], small[max(0, t - 3)]) <= 10
         m = new[t] & still
         now = np.zeros(m.shape, bool)
         vis = visible[t]

@@ -1,38 +1,50 @@
-"""The real-video tracker (issue 13): dense flow, an object motion model that carries what the flow
-loses, appearance-checked re-acquisition, and the camera's motion from the background.
+"""The real-video tracker (issue 13): point flow, an object motion model that carries what the flow
+loses, appearance checks, re-acquisition, and the camera's motion from the background.
 
 Generated videos defeat a plain frame-to-frame tracker in three ways: motion blur and the hand break
 the forward–backward check (a chained tracker then drops the point for good), the flow of a point
-under the hand follows the hand, and the object turns so its appearance drifts. :class:`MotionTracker`
-keeps every point alive and decides, frame by frame, whether it is *seen*:
+under the hand follows the hand, and a point that lost the object is left on the background, looking
+seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame, whether it is *seen*:
 
-1. **Dense flow.** OpenCV DIS (Kroeger et al., ECCV 2016) forward and backward between consecutive
-   frames on grey images whose long side is ``long_side`` px (preset FAST by default).
-2. **Support.** Besides the queries, a grid of support points on the object (inside its frame-0
-   mask when one is given, else inside the queries' convex hull) gives every point neighbours; the
-   neighbours are fixed at frame 0 (the ``neighbours`` nearest), as on a body's surface.
+1. **Flow.** Pyramidal Lucas–Kanade forward and backward between consecutive frames on grey images
+   whose long side is ``long_side`` px (``flow="lk"``, the default), or OpenCV DIS dense flow
+   (Kroeger et al., ECCV 2016) sampled at the points (``flow="dis"``). On the fixture clips LK's
+   point flow was the more accurate of the two under this model (bench/real_videos.py).
+2. **Support.** Besides the queries, a grid of about ``support`` points on the object (inside its
+   frame-0 mask when one is given, else inside the queries' convex hull) gives every point
+   neighbours; the neighbours are fixed at frame 0 (the ``neighbours`` nearest), as on a body's surface.
 3. **Local motion model.** Per point, a weighted affine fit of its neighbours' flow (those seen and
    passing the forward–backward check, after a median pre-selection that drops neighbours moving
-   unlike the rest; a ridge toward a pure translation when the neighbours are nearly collinear)
-   predicts where the point goes. Without such neighbours: a RANSAC similarity of all seen object
-   points; without those: the background's homography (the object rests in the scene).
+   unlike the rest; a ridge toward a pure translation when they are nearly collinear) predicts where
+   the point goes. Without such neighbours: a RANSAC similarity of all seen object points when at
+   least ``carry_share`` of them are seen (a few survivors on a hand must not drag the rest); else the
+   background's homography (the object rests in the scene).
 4. **Seen or carried.** A point is seen at frame t when its forward–backward error is below
    ``fb_px`` (+ ``fb_rel`` × its motion, for blur), its flow agrees with the model's prediction
-   within ``consistency_px`` (+ ``consistency_rel`` × the predicted motion), it is inside the image
-   and the image patch there matches its reference patch (normalised cross-correlation ≥ ``ncc_seen``,
-   ≥ ``ncc_reacquire`` for a point that was not seen the frame before). A seen point moves with the
-   flow; any other point is carried by the model and reported occluded (TAP-Vid's convention: an
-   occluded point's position is the tracker's estimate). The reference patch is the point's last seen
-   patch, so a turning object's slow change of appearance is followed while a hand or a background
-   that slides over it is not.
-5. **Re-acquisition.** Every ``search_every`` frames a carried point searches its reference patch in
-   a ``search_px`` window around the model's prediction (``cv2.matchTemplate``, normalised
-   correlation); a match ≥ ``ncc_reacquire`` that the flow confirms at the next step makes it seen again.
-6. **Camera motion.** The flow on a grid of background pixels (outside the object's current region,
-   dilated) gives a RANSAC homography per step; their product, frame 0 → t, is in ``diagnostics``
-   (``camera_homographies``) for the flow-health check, and carries points without object support.
+   within ``consistency_px`` (+ ``consistency_rel`` × the predicted motion), it is inside the image,
+   its colour (mean CIELAB of a 5×5 patch) is within ``colour_de`` of its frame-0 colour (an object
+   keeps its colour; a point that slid onto the background or the hand does not), and, with
+   ``hand_mask``, the patch is not skin where the point's own frame-0 colour was not (Chai & Ngan's
+   YCrCb rule). A point that was not seen the frame before must also match its reference patch
+   (normalised cross-correlation ≥ ``ncc_reacquire``, a textured patch: a flat one matches any flat
+   surface), have at least two neighbours seen with it (a point does not come back alone), and is
+   reported only after ``confirm`` frames seen in a row. A seen point moves with the
+   flow; any other is carried by the model and reported occluded (TAP-Vid's convention: an occluded
+   point's position is the tracker's estimate). The reference patch is the last seen one.
+5. **Re-acquisition.** Every ``search_every`` frames each carried point searches its reference patch
+   within ``search_px`` of the model's estimate (``cv2.matchTemplate``, normalised correlation); a
+   match ≥ ``ncc_reacquire`` that the matches of its carried neighbours agree with (``agree_px``)
+   moves it there, a candidate the checks of 4 must then confirm.
+6. **Camera motion.** The flow on a grid of about ``background`` pixels (outside the object's current
+   region, dilated by half its size) gives a RANSAC homography per step; their product, frame 0 → t,
+   is in ``diagnostics["camera_homographies"]`` (used by `d2f.flow.health`'s camera check) and
+   carries points without object support. ``diagnostics["appearance_change"]`` (T,) is, per frame,
+   the share of the points seen before and followed by the flow whose colour left their frame-0 colour
+   there (no hand over them): an object that changes appearance in place (the morphing check's evidence,
+   which the colour test otherwise hides by calling those points occluded).
 
-Positions are full-resolution pixels throughout; ``diagnostics`` holds per-frame counts and times.
+Positions are full-resolution pixels throughout; ``diagnostics`` also holds per-frame counts (seen
+queries, re-acquired, background points, corrected) and the time.
 """
 
 from __future__ import annotations
@@ -57,13 +69,15 @@ def _hull_mask(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
 
 
 class MotionTracker:
-    """Dense DIS flow + a local object motion model + appearance checks (a ``Tracker``; see the module).
+    """Point flow + a local object motion model + appearance checks (a ``Tracker``; see the module).
 
     ``long_side`` [px]: the working resolution's long side; ``preset``: DIS preset (``"fast"``,
     ``"medium"``, ``"ultrafast"``); ``support``: about how many support points to add on the object;
     ``neighbours``: neighbours per point; ``patch``: reference patch side [working px, odd].
-    Thresholds in full-resolution px. ``track(..., mask=M)`` takes the object's frame-0 mask
-    (``takes_mask``) for the support points and the background.
+    ``max_search``: the most carried points that search for their patch at one frame (they take
+    turns). Thresholds in full-resolution px. ``track(..., mask=M)`` takes the object's frame-0 mask
+    (``takes_mask``) for the support points and the background. The same video and queries always
+    give the same tracks.
     """
 
     name = "d2f-motion"
@@ -74,10 +88,12 @@ class MotionTracker:
                  ncc_reacquire: float = 0.75, patch: int = 9, support: int = 300, neighbours: int = 10,
                  search_every: int = 3, search_px: float = 40.0, agree_px: float = 4.0,
                  colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 300,
-                 flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0):
+                 flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0,
+                 max_search: int = 256):
         if flow not in ("lk", "dis"):
             raise ValueError(f"expected flow 'lk' or 'dis', got {flow!r}")
         self.flow, self.lk_win, self.carry_share, self.ncc_renew = flow, int(lk_win), float(carry_share), float(ncc_renew)
+        self.max_search = max(1, int(max_search))
         if preset not in _PRESETS:
             raise ValueError(f"expected preset one of {sorted(_PRESETS)}, got {preset!r}")
         if long_side < 16:
@@ -89,6 +105,15 @@ class MotionTracker:
                 raise ValueError(f"expected {k} > 0 px, got {v}")
         if neighbours < 3:
             raise ValueError(f"expected neighbours ≥ 3, got {neighbours}")
+        if lk_win < 3:
+            raise ValueError(f"expected lk_win ≥ 3 px, got {lk_win}")
+        if support < 0 or background < 0 or search_every < 0:
+            raise ValueError(f"expected support, background and search_every ≥ 0, got {support}, {background}, {search_every}")
+        for k, v in {"ncc_reacquire": ncc_reacquire, "ncc_seen": ncc_seen, "ncc_renew": ncc_renew}.items():
+            if not -1.0 <= v <= 1.0:
+                raise ValueError(f"expected {k} in [-1, 1], got {v}")
+        if not np.isfinite(colour_de) or colour_de < 0 or not 0.0 <= carry_share <= 1.0:
+            raise ValueError(f"expected colour_de ≥ 0 (0: off) and carry_share in [0, 1], got {colour_de}, {carry_share}")
         self.long_side, self.preset = int(long_side), preset
         self.fb_px, self.fb_rel = float(fb_px), float(fb_rel)
         self.consistency_px, self.consistency_rel = float(consistency_px), float(consistency_rel)
@@ -102,7 +127,7 @@ class MotionTracker:
     def params(self) -> dict:
         return {k: getattr(self, k) for k in ("long_side", "preset", "fb_px", "fb_rel", "consistency_px",
                                               "consistency_rel", "ncc_seen", "ncc_reacquire", "patch", "support",
-                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew")}
+                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew", "max_search")}
 
     # ---- set-up -------------------------------------------------------------------------------------
 
@@ -211,6 +236,7 @@ class MotionTracker:
                 raise ValueError(f"expected the object mask of the frames' size {H}x{W}, got {mask.shape}")
         ok0 = np.all(np.isfinite(q), axis=1) & (q[:, 0] >= 0) & (q[:, 0] <= W - 1) & (q[:, 1] >= 0) & (q[:, 1] <= H - 1)
         t_start = time.perf_counter()
+        self._turn = 0  # the re-acquisition's turn order restarts: the same video tracks the same
         sup = self._support_points(q, ok0, mask, H, W)
         P = np.concatenate([np.where(ok0[:, None], q, 0.0), sup])             # all tracked points
         N = len(P)
@@ -263,6 +289,7 @@ class MotionTracker:
         colour0, skin0 = colour(frames[0], P * scale)                          # its colour at frame 0
         streak = started.astype(np.int64)                                      # frames seen in a row
         corrected = np.zeros(T, np.int64)
+        change = np.zeros(T)                                                   # share recoloured in place
         seen = started.copy()
         candidate = np.zeros(N, bool)                                         # re-found by search, to confirm
         bar = None
@@ -345,13 +372,26 @@ class MotionTracker:
             now &= seen | candidate | ~flat_ref
             # the object keeps its colour: a point that slid onto the background or the hand does not
             # and a hand over a point (skin where the point's own colour was not) hides it
+            held = (seen & now).sum()  # seen before and followed by the flow now
+            recoloured = 0
             if now.any() and (self.colour_de > 0 or self.hand_mask):
                 idx = np.nonzero(now)[0]
                 col, skin = colour(frames[t], p1[idx] * scale)
+                hand = skin & ~skin0[idx] if self.hand_mask else np.zeros(len(idx), bool)
                 if self.colour_de > 0:
-                    now[idx[np.linalg.norm(col - colour0[idx], axis=1) > self.colour_de]] = False
-                if self.hand_mask:
-                    now[idx[skin & ~skin0[idx]]] = False
+                    off = np.linalg.norm(col - colour0[idx], axis=1) > self.colour_de
+                    # what the flow follows but has changed colour in place, and is no hand: the
+                    # object's appearance changed (the flow-health check's "morphing" evidence)
+                    recoloured = int((off & ~hand & seen[idx]).sum())
+                    now[idx[off]] = False
+                now[idx[hand]] = False
+            change[t] = recoloured / max(int(held), 1)
+            # nor does a point come back alone: at least two of its neighbours must be seen with it
+            back = now & ~seen
+            if back.any():
+                jn = np.where(nbr >= 0, nbr, 0)
+                company = (now[jn] & (nbr >= 0)).sum(axis=1)
+                now &= ~back | (company >= 2)
             streak = np.where(now, streak + 1, 0)
             reacq = now & ~seen
             new = np.where(now[:, None], p1, p + pred)
@@ -383,7 +423,8 @@ class MotionTracker:
         if bar is not None:
             bar.close()
         counts["corrected"] = corrected.tolist()
-        self.diagnostics = {"camera_homographies": cam_H, "num_support": int(len(sup)), "counts": counts,
+        self.diagnostics = {"camera_homographies": cam_H, "appearance_change": change,
+                            "num_support": int(len(sup)), "counts": counts,
                             "working_size": list(size), "time_s": time.perf_counter() - t_start}
         out_t, out_v = tracks[:, :n].copy(), visible[:, :n].copy()
         out_t[:, ~ok0] = np.nan
@@ -397,7 +438,10 @@ class MotionTracker:
         move elsewhere (more than ``agree_px`` from their median)."""
         N = len(pos)
         inside = which & (pos[:, 0] >= 0) & (pos[:, 0] <= W - 1) & (pos[:, 1] >= 0) & (pos[:, 1] <= H - 1)
-        idx = np.nonzero(inside)[0]
+        idx = np.nonzero(inside & (refs.reshape(N, -1).std(axis=1) >= 3.0))[0]  # a flat patch: no evidence
+        if idx.size > self.max_search:  # bounded work per frame: the carried points take turns
+            self._turn += 1
+            idx = np.roll(idx, -(self._turn * self.max_search) % idx.size)[: self.max_search]
         raw = np.full((N, 2), np.nan)
         if idx.size:
             raw[idx] = self._search(img, pos[idx] * scale, refs[idx], self.search_px * scale.mean()) / scale - pos[idx]
@@ -416,15 +460,13 @@ class MotionTracker:
 
     def _search(self, img: np.ndarray, centres_w: np.ndarray, refs: np.ndarray, radius_w: float) -> np.ndarray:
         """Best match [working px] of each reference patch within ``radius_w`` of its centre (NaN where
-        the best normalised correlation is below ``ncc_reacquire`` or the patch is flat)."""
+        the best normalised correlation is below ``ncc_reacquire``)."""
         h, w = img.shape
         r = self.patch // 2
         R = int(np.ceil(radius_w))
         out = np.full((len(centres_w), 2), np.nan)
         img = img.astype(np.float32)
         for k, (c, tpl) in enumerate(zip(np.round(centres_w).astype(int), refs)):
-            if tpl.std() < 3.0:
-                continue  # a flat patch matches anywhere: no evidence
             x0, y0 = max(0, c[0] - R - r), max(0, c[1] - R - r)
             x1, y1 = min(w, c[0] + R + r + 1), min(h, c[1] + R + r + 1)
             if x1 - x0 < self.patch or y1 - y0 < self.patch:

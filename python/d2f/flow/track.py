@@ -1,11 +1,16 @@
 """Stage 4, track: query pixels at t = 0 → 2D tracks (T×n×2) [px] and visibility (T×n) bool.
 
 Backends (each a ``Tracker``: ``track(frames, queries) -> (tracks, visible)``; frames T×H×W×3 uint8
-RGB, queries n×2 (u, v) [px] on frame 0):
+RGB, queries n×2 (u, v) [px] on frame 0; one with ``takes_mask`` also gets the object's frame-0 mask),
+by name through :func:`make_tracker`:
 
-- :class:`LucasKanade` (offline default): pyramidal Lucas–Kanade frame to frame with a
+- ``motion`` — `d2f.flow.motion.MotionTracker` (the offline default): the real-video tracker (LK on
+  the queries and support points, a local motion model that carries what the flow loses, appearance
+  checks, re-acquisition, the background's homography).
+- :class:`LucasKanade`: pyramidal Lucas–Kanade frame to frame with a
   forward–backward check; a point that fails the check, leaves the image or loses its texture is
   invisible from then on (LK does not re-find a point).
+- ``dis`` — `d2f.flow.dis.ChainedDIS`, plain chained DIS dense flow (issue 13's baseline).
 - :class:`CoTracker` — CoTracker3 (offline or online) from a local repository folder and checkpoint
   through ``torch.hub.load(..., source="local")``, frames given as RGB 0–255 (the paper's tracker).
 """
@@ -17,6 +22,34 @@ from typing import Protocol
 
 import cv2
 import numpy as np
+
+
+TRACKERS = ("motion", "lk", "dis", "cotracker3", "cotracker3-online")
+DEFAULT_TRACKER = "motion"
+
+
+def make_tracker(name: str = DEFAULT_TRACKER, models_dir: str | Path | None = None) -> "Tracker":
+    """The tracker called ``name``: ``"motion"`` (`d2f.flow.motion.MotionTracker`, the real-video
+    tracker and the offline default), ``"lk"`` (:class:`LucasKanade`), ``"dis"`` (plain chained DIS,
+    `d2f.flow.dis.ChainedDIS`), ``"cotracker3"`` / ``"cotracker3-online"`` (:class:`CoTracker` from
+    ``models_dir``, see `d2f.flow.models`)."""
+    if name == "motion":
+        from d2f.flow.motion import MotionTracker
+
+        return MotionTracker()
+    if name == "lk":
+        return LucasKanade()
+    if name == "dis":
+        from d2f.flow.dis import ChainedDIS
+
+        return ChainedDIS()
+    if name in ("cotracker3", "cotracker3-online"):
+        from d2f.flow import models
+
+        online = name.endswith("online")
+        ckpt = models.model_path("cotracker3", models_dir) / ("scaled_online.pth" if online else "scaled_offline.pth")
+        return CoTracker(models.model_path("co-tracker", models_dir), ckpt, online=online)
+    raise ValueError(f"unknown tracker {name!r}; expected one of {', '.join(TRACKERS)}")
 
 
 class Tracker(Protocol):

@@ -57,7 +57,7 @@ FIRST_FRAME_WARN = 20.0  # mean |frame 0 − I0| [0-255] above which the video m
 
 def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth: str = "rigid", hand: bool = True,
                   object_name: str = "", seed: int = 0, parts="movable", movable_only: bool = True, warn=None,
-                  deformable: bool = False):
+                  deformable: bool = False, tracker: str | None = None):
     """The `ObjectFlow` of ``video`` (`d2f.video.Video`, frame 0 ≈ I0) seen from ``obs``.
 
     ``depth``: ``"rigid"`` (PnP per part against D0; ``parts`` = ``"movable"``, the movable-part
@@ -69,6 +69,7 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
     when its aspect ratio matches and refused otherwise; one whose frame 0 differs from I0 by more than
     `FIRST_FRAME_WARN` on average is flagged through ``warn`` and in provenance. The flow's health
     (`d2f.flow.health.assess`, ``deformable`` relaxing its rigidity test) is in ``provenance["health"]``.
+    ``tracker``: a `d2f.flow.track.make_tracker` name (default: `d2f.flow.track.DEFAULT_TRACKER`).
     """
     from d2f.flow import FlowOptions, FlowStages, ProvidedDepth, extract_flow, make_inputs
 
@@ -85,6 +86,9 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
         stages = FlowStages(localizer, depth="rigid", parts=parts)
     else:
         raise ValueError(f"expected depth 'rigid', 'video' or 'metric-video', got {depth!r}")
+    from d2f.flow.track import DEFAULT_TRACKER, make_tracker
+
+    stages.tracker = make_tracker(tracker or DEFAULT_TRACKER)
     diff = float(np.abs(inputs.frames[0].astype(np.int16) - obs.rgb.astype(np.int16)).mean())
     if diff > FIRST_FRAME_WARN and warn is not None:
         warn(f"the video's first frame differs from I0 by {diff:.1f} on average (of 255): is it a video of this scene?")
@@ -98,10 +102,10 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
     flow = extract_flow(inputs, stages, FlowOptions(n=num_points, seed=seed, movable_only=movable_only))
     if flow.thumb is not None and not np.isfinite(flow.thumb).any():
         flow.thumb = None
-    from d2f.flow.health import assess
+    from d2f.flow.health import assess, tracker_evidence
 
-    flow.provenance["health"] = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask,
-                                       deformable=deformable).to_dict()
+    flow.provenance["health"] = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=deformable,
+                                       **tracker_evidence(stages.tracker)).to_dict()
     flow.provenance["localizer"] = getattr(localizer, "info", {}) or {}
     flow.provenance["first_frame_mean_abs_diff"] = round(diff, 2)
     flow.provenance["input_notes"] = list(inputs.notes)
