@@ -2,7 +2,8 @@
 // Allocation counters for allocation tests (STYLE.md 6). Include it in exactly one translation unit
 // of a test binary of its own: it replaces the allocators of the whole binary.
 //
-// - g_allocations counts global operator new (C++ containers, `new`).
+// - g_allocations counts global operator new in all its forms (plain, nothrow, aligned), each paired
+//   with the matching delete (a sanitizer checks the pairing).
 // - g_mallocs counts malloc, calloc, realloc and the aligned forms, process-wide: glibc lets an
 //   executable interpose them, so this sees Eigen's temporaries and the allocations made inside the
 //   precompiled libraries (KDL, PCL, Bullet, libstdc++) — which neither operator new counting nor
@@ -59,7 +60,25 @@ void* operator new(std::size_t size) {
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  ++g_allocations;
+  return std::malloc(size == 0 ? 1 : size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept { return operator new(size, tag); }
+void* operator new(std::size_t size, std::align_val_t alignment) {
+  ++g_allocations;
+  const std::size_t a = static_cast<std::size_t>(alignment);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t alignment) { return operator new(size, alignment); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }

@@ -65,7 +65,30 @@ void check_urdf_text(const std::string& xml, const std::string& origin) {
   }
 }
 
-void check_urdf_model(const urdf::ModelInterface& model, const std::string& origin) {
+namespace {
+
+void check_model(const urdf::ModelInterface& model, const std::string& origin);
+
+}  // namespace
+
+void check_urdf_model(urdf::ModelInterface& model, const std::string& origin) {
+  try {
+    check_model(model, origin);
+  } catch (...) {
+    for (auto& kv : model.links_) {
+      if (!kv.second) continue;
+      kv.second->child_links.clear();
+      kv.second->child_joints.clear();
+      kv.second->parent_joint.reset();
+    }
+    model.root_link_.reset();
+    throw;
+  }
+}
+
+namespace {
+
+void check_model(const urdf::ModelInterface& model, const std::string& origin) {
   const std::string where = " in URDF (" + origin + ")";
   std::map<std::string, std::string> parent_of;  // child link → parent link
   for (const auto& [name, joint] : model.joints_) {
@@ -127,5 +150,7 @@ void check_urdf_model(const urdf::ModelInterface& model, const std::string& orig
     done.insert(path.begin(), path.end());
   }
 }
+
+}  // namespace
 
 }  // namespace d2f::kin::detail

@@ -21,6 +21,8 @@ void check_urdf_text(const std::string& xml, const std::string& origin);
 /// URDF requires both attributes of <limit> and urdfdom refuses a <limit> without them, so 0 is an
 /// explicit zero, not "not given": it was read as "unlimited" before and is refused now. (A
 /// continuous joint without <limit> stays unlimited.)
-void check_urdf_model(const urdf::ModelInterface& model, const std::string& origin);
+/// On failure it first clears every link's child lists: urdfdom links own their children through
+/// shared_ptr, so a cycle in a refused model would otherwise never be freed.
+void check_urdf_model(urdf::ModelInterface& model, const std::string& origin);
 
 }  // namespace d2f::kin::detail
