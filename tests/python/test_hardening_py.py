@@ -389,3 +389,18 @@ def test_eval_push_t_uses_the_seed(monkeypatch, tmp_path):
     pc.run_ablation(["heuristic"], len(pe.INITIAL_STATES) + 2, r=1, max_pushes=1, observation="rendered",
                     flow="scripted-sim-state", quiet=True, seed=7)
     assert [s for _, s in calls] == [7] * len(pe.INITIAL_STATES) + [8, 8]
+
+
+def test_plan_functions_refuse_non_real_arrays(panda):
+    """Found by the fuzz suite: np.asarray(q0, float) turned a datetime64 q0 into numbers."""
+    from d2f.plan import make_joint_plan, optimize_rigid_grasp
+
+    for bad in (np.zeros(7, "datetime64[s]"), np.zeros(7, complex), np.array(["0"] * 7), np.array([None] * 7)):
+        with pytest.raises(ValueError, match="q0"):
+            optimize_rigid_grasp(panda, bad, np.zeros((1, 3)), np.zeros((2, 1, 3)), np.ones((2, 1), bool))
+        with pytest.raises(ValueError, match="q0"):
+            make_joint_plan(panda, bad, np.tile(np.eye(4), (2, 1, 1)))
+        with pytest.raises(ValueError, match="q0"):
+            plan_rigid_grasp(panda, bad, np.zeros((3, 2, 3)), np.ones((3, 2), bool))
+    with pytest.raises(ValueError, match="points"):
+        plan_rigid_grasp(panda, READY, np.zeros((3, 2, 3), complex), np.ones((3, 2), bool))

@@ -26,14 +26,13 @@ def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _
     Raises ValueError on invalid input; other outcomes are the result's ``status``.
     """
     opts = make_options(_core.RigidGraspOptions, options, "optimize_rigid_grasp")
-    points_tcp = np.ascontiguousarray(points_tcp, dtype=np.float64)
+    points_tcp = np.ascontiguousarray(real_array(points_tcp, "points_tcp"))
     if points_tcp.ndim != 2 or points_tcp.shape[1] != 3:
         raise ValueError(f"expected points_tcp of shape (n, 3), got {points_tcp.shape}")
     visible = np.asarray(visible)
     if visible.dtype != np.bool_:
         raise ValueError(f"expected visible as bool, got {visible.dtype}")
-    result = _core.optimize_rigid_grasp(robot, np.asarray(q0, dtype=np.float64), points_tcp,
-                                        np.asarray(target, dtype=np.float64), visible, opts)
+    result = _core.optimize_rigid_grasp(robot, real_array(q0, "q0"), points_tcp, real_array(target, "target"), visible, opts)
     if result.status == _core.RigidGraspStatus.invalid_input:
         raise ValueError(result.message)
     return result
@@ -52,14 +51,13 @@ def make_joint_plan(robot, q0, tcp_poses, *, acceleration_limits=None, robot_nam
     opts = _core.JointPlanOptions()
     if acceleration_limits is None:
         acceleration_limits = robots.limits(robot_name)["acceleration"]
-    opts.acceleration_limits = np.asarray(acceleration_limits, dtype=np.float64)
+    opts.acceleration_limits = real_array(acceleration_limits, "acceleration_limits")
     opts.resample = _core.ResampleOptions(min_distance=min_distance, min_angle=min_angle)
     opts.velocity_scale = velocity_scale
     opts.acceleration_scale = acceleration_scale
     opts.max_joint_step = max_joint_step
-    path = np.zeros((0, 0)) if path is None else np.asarray(path, dtype=np.float64)
-    plan = _core.make_joint_plan(robot, np.asarray(q0, dtype=np.float64), np.asarray(tcp_poses, dtype=np.float64), opts,
-                                 path)
+    path = np.zeros((0, 0)) if path is None else real_array(path, "path")
+    plan = _core.make_joint_plan(robot, real_array(q0, "q0"), real_array(tcp_poses, "tcp_poses"), opts, path)
     if plan.status == _core.JointPlanStatus.invalid_input:
         raise ValueError(plan.message)
     return plan
@@ -84,7 +82,7 @@ def plan_rigid_grasp(robot, q0, points, visible, *, steps: int = 64, align: str 
     attached = visible[0].astype(bool)
     if attached.sum() == 0:
         raise ValueError("no flow point is visible at frame 0: nothing can be attached to the gripper")
-    q0 = np.asarray(q0, dtype=np.float64)
+    q0 = real_array(q0, "q0")
     tcp0 = robot.fk(q0)
     points_tcp = (points[0, attached] - tcp0[:3, 3]) @ tcp0[:3, :3]
     target, target_visible = time_align(points[:, attached], visible[:, attached].astype(bool), steps, align)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -137,7 +138,7 @@ def main(argv=None) -> int:
     t0 = time.monotonic()
     for k, name in enumerate(names):
         t = TARGETS[name]
-        quota = max(1, int(round(a.inputs * t.weight / total_w)))
+        quota = max(1, math.ceil(a.inputs * t.weight / total_w))  # ceil: the targets' quotas add up to >= --inputs
         budget = None
         if a.budget_s is not None:
             left_w = sum(TARGETS[m].weight for m in names[k:])

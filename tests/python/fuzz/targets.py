@@ -55,6 +55,9 @@ KNOWN = {
     "restore-state": "restore_state accepts random values of the right length",
     "nlopt-throw": "the NLopt objective throws through NLopt's C code",
     "joint-trajectory": "JointTrajectory shares the C spline: NaN on degenerate inputs",
+    # found by this suite, not in the list; C++-side (URDF validation, the C++ engineer's part)
+    "urdf-huge-origin": "a URDF joint origin of 1e308 loads; FK sums two of them to inf (NaN with OK) — new, "
+                        "found by the fuzz suite",
 }
 
 
@@ -552,7 +555,7 @@ def urdf_cases(draw):
     if truncate is not None:
         text = text[: int(truncate * len(text))]
     return {"urdf": text, "base": base, "tip": tip, "cycle": cycle, "depth": depth, "zero_axis": zero_axis,
-            "velocity_le0": velocity_le0}
+            "velocity_le0": velocity_le0, "huge_origin": any(j["xyz"] in ("1e308 0 0", "inf inf inf") for j in joints)}
 
 
 def run_urdf(c) -> str:
@@ -577,6 +580,8 @@ def _urdf_known(c, kind):
         return "urdf-zero-axis"
     if kind == "accepted" and c["velocity_le0"]:
         return "urdf-velocity"
+    if kind == "nan_ok" and c.get("huge_origin"):
+        return "urdf-huge-origin"
     return None
 
 
@@ -662,7 +667,7 @@ def _cloud_known(c, kind):
         return "voxel-2^21"
     if c["fn"] == "grasp_candidates" and kind in ("nan_ok", "crash"):
         return "hand-size"
-    return _bad_dtype_known("points", "queries", "lower", "upper")(c, kind)
+    return None  # d2f.cloud converts every array in Python: a non-real one accepted is Python's fault
 
 
 @st.composite
@@ -1014,7 +1019,7 @@ def run_rigid(c) -> str:
 def _rigid_known(c, kind):
     if kind in ("crash",):
         return "nlopt-throw"
-    return _bad_dtype_known("q0", "points_tcp", "target", "visible")(c, kind)
+    return None  # the arrays go through d2f.plan's Python conversion: a non-real one accepted is Python's fault
 
 
 # --- the command line ---------------------------------------------------------------------------------
@@ -1072,7 +1077,7 @@ TARGETS: dict[str, Target] = {t.name: t for t in [
     Target("grasps_json", grasp_files(), run_grasp_load, weight=0.5),
     Target("transitions_npz", npz_bytes("flow"), run_transitions, weight=0.3),
     Target("time_align", align_cases(), run_align, weight=1.0),
-    Target("plan_ctor", plan_cases(), run_plan_ctor, known=_bad_dtype_known("times", "waypoints"), weight=1.0),
+    Target("plan_ctor", plan_cases(), run_plan_ctor, weight=1.0),
     Target("robot", robot_cases(), run_robot, known=_bad_dtype_known("q", "target"), weight=2.0),
     Target("urdf", urdf_cases(), run_urdf, known=_urdf_known, weight=1.0, hang_s=5.0),
     Target("cloud", cloud_cases(), run_cloud, known=_cloud_known, weight=2.0),

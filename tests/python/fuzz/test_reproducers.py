@@ -88,6 +88,9 @@ REPRODUCERS = {
                      "+ '</robot>', 'a', 'b'), lambda r: False)",
     "urdf-zero-axis": "refused_or(lambda: d2f.RobotModel.from_urdf_string(urdf([('a', 'b', '0 0 0', 1)]), 'a', 'b').fk(np.zeros(1)), "
                       "finite, 'FK of a zero axis')",
+    "urdf-huge-origin": "u = urdf([('a', 'b', '0 0 1', 1), ('b', 'c', '0 0 1', 1)]).replace('<axis', '<origin xyz=\"1e308 0 0\"/><axis')\n"
+                        "refused_or(lambda: d2f.RobotModel.from_urdf_string(u, 'a', 'c').fk(np.zeros(2)), finite, "
+                        "'FK of two joint origins of 1e308')",
     "urdf-velocity-0": "refused_or(lambda: d2f.RobotModel.from_urdf_string(urdf([('a', 'b', '0 0 1', 0)]), 'a', 'b').velocity_limits, "
                        "lambda v: finite(v) and min(v) > 0, 'velocity limit 0')",
     "urdf-velocity-negative": "refused_or(lambda: d2f.RobotModel.from_urdf_string(urdf([('a', 'b', '0 0 1', -1)]), 'a', 'b')"
@@ -190,5 +193,6 @@ def test_cpp_reproducer(name):
     except subprocess.TimeoutExpired:
         pytest.xfail(f"issue 14 C++ fix pending: {name} hangs (> 60 s)")
     if r.returncode != 0:
-        why = (r.stderr.strip().splitlines() or [f"exit status {r.returncode}"])[-1][:300]
+        lines = r.stderr.strip().splitlines() or [f"exit status {r.returncode}"]
+        why = next((ln for ln in lines if ln.startswith(("VIOLATED", "FOREIGN"))), lines[-1])[:300]
         pytest.xfail(f"issue 14 C++ fix pending: {name}: exit {r.returncode}: {why}")

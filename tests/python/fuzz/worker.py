@@ -10,6 +10,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -52,6 +53,9 @@ def main() -> int:
     a = ap.parse_args()
 
     from hypothesis import HealthCheck, Phase, given, seed, settings
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    set_hypothesis_home_dir(os.path.join(tempfile.gettempdir(), "d2f-fuzz-hypothesis"))  # not .hypothesis/ in the tree
 
     from targets import TARGETS, generic_known
 
