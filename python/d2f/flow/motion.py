@@ -22,10 +22,10 @@ seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame
 4. **Seen or carried.** A point is seen at frame t when its forward–backward error is below
    ``fb_px`` (+ ``fb_rel`` × its motion, for blur), its flow agrees with the model's prediction
    within ``consistency_px`` (+ ``consistency_rel`` × the predicted motion), it is inside the image,
-   its colour (mean CIELAB of a 5×5 patch) is within ``colour_de`` of its frame-0 colour (an object
-   keeps its colour; a point that slid onto the background or the hand does not), and, with
-   ``hand_mask``, the patch is not skin where the point's own frame-0 colour was not (Chai & Ngan's
-   YCrCb rule). A point that was not seen the frame before must also match its reference patch
+   its colour (mean CIELAB of a 5×5 patch, lightness weighted by a half) is within ``colour_de`` of
+   its last seen colour and within ``colour_drift`` × ``colour_de`` of its frame-0 colour (an object's
+   colour changes slowly as it turns; a point that slid onto the background or a hand jumps), and, with ``hand_mask``, the patch is not skin (most of it)
+   where the point's own frame-0 patch had none (Chai & Ngan's YCrCb rule). A point that was not seen the frame before must also match its reference patch
    (normalised cross-correlation ≥ ``ncc_reacquire``, a textured patch: a flat one matches any flat
    surface), have at least two neighbours seen with it (a point does not come back alone), and is
    reported only after ``confirm`` frames seen in a row. A seen point moves with the
@@ -59,6 +59,8 @@ from d2f.flow.dis import _PRESETS, bilinear
 
 __all__ = ["MotionTracker"]
 
+LAB_WEIGHTS = np.array([0.5, 1.0, 1.0], np.float32)  # the colour test's weights on ΔL*, Δa*, Δb*
+
 
 def _hull_mask(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     m = np.zeros(shape, np.uint8)
@@ -89,11 +91,12 @@ class MotionTracker:
                  search_every: int = 3, search_px: float = 40.0, agree_px: float = 4.0,
                  colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 300,
                  flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0,
-                 max_search: int = 256):
+                 max_search: int = 256, colour_drift: float = 1.5):
         if flow not in ("lk", "dis"):
             raise ValueError(f"expected flow 'lk' or 'dis', got {flow!r}")
         self.flow, self.lk_win, self.carry_share, self.ncc_renew = flow, int(lk_win), float(carry_share), float(ncc_renew)
         self.max_search = max(1, int(max_search))
+        self.colour_drift = float(colour_drift)
         if preset not in _PRESETS:
             raise ValueError(f"expected preset one of {sorted(_PRESETS)}, got {preset!r}")
         if long_side < 16:
@@ -127,7 +130,7 @@ class MotionTracker:
     def params(self) -> dict:
         return {k: getattr(self, k) for k in ("long_side", "preset", "fb_px", "fb_rel", "consistency_px",
                                               "consistency_rel", "ncc_seen", "ncc_reacquire", "patch", "support",
-                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew", "max_search")}
+                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew", "max_search", "colour_drift")}
 
     # ---- set-up -------------------------------------------------------------------------------------
 
@@ -282,11 +285,13 @@ class MotionTracker:
             ycc = cv2.cvtColor(patch, cv2.COLOR_RGB2YCrCb)
             # skin: Chai & Ngan's YCrCb rule (Cr 133–173, Cb 77–127) on most of the patch
             skin = ((ycc[..., 1] >= 133) & (ycc[..., 1] <= 173) & (ycc[..., 2] >= 77) & (ycc[..., 2] <= 127)).mean(axis=1)
-            return (lab * np.array([100 / 255, 1, 1], np.float32)).mean(axis=1), skin >= 0.6
+            return (lab * np.array([100 / 255, 1, 1], np.float32)).mean(axis=1), skin
 
         prev = gray(frames[0])
         ref = self._patches(prev, P * scale)                                   # last seen patch per point
         colour0, skin0 = colour(frames[0], P * scale)                          # its colour at frame 0
+        colour_last = colour0.copy()                                           # its last seen colour
+        skin0 = skin0 >= 0.2  # a point with any skin-like colour at frame 0 is not judged by the hand test
         streak = started.astype(np.int64)                                      # frames seen in a row
         corrected = np.zeros(T, np.int64)
         change = np.zeros(T)                                                   # share recoloured in place
@@ -377,9 +382,15 @@ class MotionTracker:
             if now.any() and (self.colour_de > 0 or self.hand_mask):
                 idx = np.nonzero(now)[0]
                 col, skin = colour(frames[t], p1[idx] * scale)
+                skin = skin >= 0.6
                 hand = skin & ~skin0[idx] if self.hand_mask else np.zeros(len(idx), bool)
                 if self.colour_de > 0:
-                    off = np.linalg.norm(col - colour0[idx], axis=1) > self.colour_de
+                    # lightness counts half: shading changes as a surface turns, its chroma much less
+                    # a sudden change from its last seen colour, or a large one from its frame-0 colour
+                    off = ((np.linalg.norm((col - colour_last[idx]) * LAB_WEIGHTS, axis=1) > self.colour_de)
+                           | (np.linalg.norm((col - colour0[idx]) * LAB_WEIGHTS, axis=1) > self.colour_drift * self.colour_de))
+                    keep = ~off
+                    colour_last[idx[keep]] = col[keep]
                     # what the flow follows but has changed colour in place, and is no hand: the
                     # object's appearance changed (the flow-health check's "morphing" evidence)
                     recoloured = int((off & ~hand & seen[idx]).sum())

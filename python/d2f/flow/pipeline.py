@@ -19,7 +19,7 @@ from d2f.flow.lift import lift_tracks, sample_depth
 from d2f.flow.localize import Localizer, check_mask
 from d2f.flow.objectflow import ObjectFlow
 from d2f.flow.sample import sample_queries
-from d2f.flow.track import LucasKanade, Tracker
+from d2f.flow.track import Tracker, make_tracker
 
 
 @dataclass
@@ -52,7 +52,7 @@ class FlowStages:
     """The backends. ``depth``: a DepthSource, or ``"rigid"`` for rigid mode (no depth video)."""
 
     localizer: Localizer
-    tracker: Tracker = field(default_factory=LucasKanade)
+    tracker: Tracker = field(default_factory=make_tracker)  # the offline default (d2f.flow.track.DEFAULT_TRACKER)
     depth: DepthSource | str = "rigid"
     hand: object | None = None
     parts: np.ndarray | str | None = None  # rigid mode's parts: an (H, W) label image on I0, (n,) labels per query, or

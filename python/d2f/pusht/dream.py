@@ -290,7 +290,11 @@ def dream_and_flow(initial_state: int, *, scene: str | Path = "push_t", frames: 
         source = ProvidedDepth(dv)
     else:
         source = ProvidedDepth(dv, align=True)
-    stages = FlowStages(localizer, depth=source, part_masks=masks)
+    # Push-T keeps Lucas–Kanade: its dynamics models and the 100/100 table were made on LK flows of
+    # these top-down renders, and the real-video tracker hides more of the T under the pusher there
+    from d2f.flow.track import LucasKanade
+
+    stages = FlowStages(localizer, tracker=LucasKanade(), depth=source, part_masks=masks)
     flow = extract_flow(inputs, stages, FlowOptions(n=num_points, seed=seed))
     if isinstance(source, str) and depth == "planar" and not oracle:
         from d2f.pusht.lift import planar_lift
