@@ -635,10 +635,32 @@ void check_mass(double m, const std::string& where) {
   }
 }
 
-void check_material(const Material& m, const std::string& owner) {
-  if (!(m.texture_scale >= 1e-4 && m.texture_scale <= 1e4)) {
-    throw std::invalid_argument(owner + ": texture_scale " + number(m.texture_scale) + " m must lie in [1e-4, 1e4] m");
+void check_range(double v, double lo, double hi, const std::string& where, const char* what) {
+  if (!(v >= lo && v <= hi)) {
+    throw std::invalid_argument(where + ": " + what + " " + number(v) + " must lie in [" + number(lo) + ", " + number(hi) + "]");
   }
+}
+
+void check_material(const Material& m, const std::string& owner) {
+  check_range(m.texture_scale, 1e-4, 1e4, owner, "texture_scale [m]");
+  check_range(m.friction, 0.0, 1e3, owner, "friction");
+  check_range(m.rolling_friction, 0.0, 1e3, owner, "rolling_friction");
+  check_range(m.spinning_friction, 0.0, 1e3, owner, "spinning_friction");
+  check_range(m.restitution, 0.0, 1.0, owner, "restitution");
+}
+
+// Joint dynamics beyond these make Bullet's solver produce NaN within a few steps.
+void check_joint(const Joint& j, const std::string& where) {
+  const double travel = j.type == JointType::kRevolute ? 1e3 : kMaxSceneLength;
+  check_range(j.lower, -travel, travel, where, "lower limit");
+  check_range(j.upper, -travel, travel, where, "upper limit");
+  check_range(j.initial, -travel, travel, where, "initial position");
+  check_range(j.spring_rest, -travel, travel, where, "spring_rest");
+  check_range(j.damping, 0.0, 1e6, where, "damping");
+  check_range(j.friction, 0.0, 1e6, where, "friction");
+  check_range(j.spring_stiffness, 0.0, 1e6, where, "spring_stiffness");
+  check_range(j.latch_torque, 0.0, 1e6, where, "latch_torque");
+  if (!j.axis.allFinite() || j.axis.norm() < 1e-9) throw std::invalid_argument(where + ": the joint axis must be finite and non-zero");
 }
 
 void check_shapes(const std::vector<Shape>& shapes, const std::string& owner) {
@@ -675,6 +697,9 @@ void check_scene(const Scene& scene) {
   if (!(scene.physics.timestep > 0.0 && scene.physics.timestep <= 0.1)) {
     throw std::invalid_argument("scene physics timestep " + number(scene.physics.timestep) + " s must lie in (0, 0.1] s");
   }
+  if (!scene.physics.gravity.allFinite() || scene.physics.gravity.norm() > 1e3) {
+    throw std::invalid_argument("scene physics gravity must be finite with |g| <= 1000 m/s^2");
+  }
   for (const Body& b : scene.bodies) {
     const std::string where = "body '" + b.name + "'";
     if (!b.is_static) check_mass(b.mass, where);
@@ -693,9 +718,15 @@ void check_scene(const Scene& scene) {
       check_shapes(l.shapes, where + " link '" + l.name + "'");
       check_material(l.material, where + " link '" + l.name + "'");
       check_position(l.joint.origin, where + " link '" + l.name + "' joint origin");
+      check_joint(l.joint, where + " link '" + l.name + "' joint");
     }
   }
-  if (scene.robot.present) check_position(scene.robot.base_pose, "robot base");
+  if (scene.robot.present) {
+    check_position(scene.robot.base_pose, "robot base");
+    if (!scene.robot.q.allFinite() || (scene.robot.q.size() > 0 && scene.robot.q.cwiseAbs().maxCoeff() > 1e3)) {
+      throw std::invalid_argument("robot q must be finite with |q| <= 1000 rad");
+    }
+  }
 }
 
 Scene parse_scene(const std::string& yaml, const std::string& base_dir, const SceneOptions& options) {

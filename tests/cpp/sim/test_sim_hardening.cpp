@@ -45,6 +45,21 @@ TEST(SimHardening, HugeShapesAndMassesAreRefusedAtLoad) {
   s = parse_scene(scene_with("[0.05, 0.05, 0.05]"));
   s.bodies[1].pose(0, 3) = 1e300;
   EXPECT_REFUSED(World::from_scene(s, 0), "translation");
+  s = parse_scene(scene_with("[0.05, 0.05, 0.05]"));
+  s.bodies[1].material.friction = 1e308;
+  EXPECT_REFUSED(World::from_scene(s, 0), "friction 1e+308");
+  s = parse_scene(scene_with("[0.05, 0.05, 0.05]"));
+  s.physics.gravity.z() = -1e308;
+  EXPECT_REFUSED(World::from_scene(s, 0), "gravity");
+  // Joint dynamics of a shipped articulated scene.
+  Scene door = load_scene_file(test::scene_file("open_door"), test::scene_options());
+  ASSERT_FALSE(door.articulations.empty());
+  ASSERT_FALSE(door.articulations[0].links.empty());
+  door.articulations[0].links[0].joint.damping = 1e308;
+  EXPECT_REFUSED(World::from_scene(door, 0), "damping 1e+308");
+  door = load_scene_file(test::scene_file("open_door"), test::scene_options());
+  door.articulations[0].links[0].joint.spring_stiffness = -1.0;
+  EXPECT_REFUSED(World::from_scene(door, 0), "spring_stiffness");
 }
 
 TEST(SimHardening, ASingularOrNonPinholeCameraIsRefused) {

@@ -224,7 +224,10 @@ constexpr double kMaxSceneMass = 1e5;
 /// Checks the sizes and masses of a scene built in code or parsed from a file: shape extents, radii,
 /// lengths and mesh scales finite in (0, kMaxSceneLength] (mesh scale (0, 1e3]), pose translations
 /// within kMaxScenePosition, dynamic masses in [kMinSceneMass, kMaxSceneMass], physics timestep in
-/// (0, 0.1] s, material texture_scale in [1e-4, 1e4] m. `parse_scene` and `World::from_scene` call it.
+/// (0, 0.1] s, |gravity| ≤ 1000, material texture_scale in [1e-4, 1e4] m, frictions in [0, 1e3] and
+/// restitution in [0, 1], joint limits within ±1e3 rad (revolute) or ±kMaxSceneLength (prismatic),
+/// joint damping, friction, stiffness and latch torque in [0, 1e6], a non-zero joint axis, robot q
+/// within ±1e3 rad. `parse_scene` and `World::from_scene` call it.
 /// @throws std::invalid_argument naming the body, link or shape and the value.
 void check_scene(const Scene& scene);
 
