@@ -1,13 +1,18 @@
 """Benchmark of the flow health check (issue 13) on the real generated videos of the fixtures: per
-clip the verdict and each check's severity and value, with the time of tracking (Lucas–Kanade, the
-offline default) and of the check. The object's frame-0 mask is the convex hull of the hand
+clip the verdict and each check's severity and value, with the time of tracking (``--tracker``: the
+real-video tracker ``motion``, the offline default, or ``lk``/``dis``), of the check and their sum (issue
+13's target: ≤ 10 s for 192 frames at 1280×720), decoding excluded. The object's frame-0 mask is the convex hull of the hand
 annotation's query points (tests/data/real_videos), dilated by 15 px — a stand-in for the user's box;
 the queries are 400 points sampled in it. Reads ../shared/fixtures/real_videos; exits with a message
-when absent. Not a test: nothing is asserted."""
+when absent. Not a test: nothing is asserted.
+
+    OMP_NUM_THREADS=1 .venv/bin/python bench/flow_health.py [--tracker motion|lk|dis]"""
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,15 +28,21 @@ VIDEOS = ROOT.parent / "shared" / "fixtures" / "real_videos"
 
 
 def main() -> int:
-    from d2f.flow import LucasKanade, read_video
-    from d2f.flow.health import assess
+    from d2f.flow import make_tracker, read_video
+    from d2f.flow.health import assess, tracker_evidence
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tracker", default="motion", choices=["motion", "lk", "dis"])
+    args = ap.parse_args()
+    cv2.setNumThreads(int(os.environ.get("OMP_NUM_THREADS", "1")))
 
     if not VIDEOS.is_dir():
         print(f"no fixture videos at {VIDEOS}: nothing to measure")
         return 0
     print(f"# machine: {describe()}")
-    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | track [s] | health [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(f"# tracker: {args.tracker}")
+    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | track [s] | health [s] | sum [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for ann_path in sorted((ROOT / "tests" / "data" / "real_videos").glob("*.json")):
         ann = json.loads(ann_path.read_text())
         frames, _ = read_video(VIDEOS / ann["video"])
@@ -43,15 +54,19 @@ def main() -> int:
         pick = np.random.default_rng(0).choice(len(u), min(400, len(u)), replace=False)
         queries = np.stack([u[pick], v[pick]], axis=1).astype(np.float64)
         t = time.perf_counter()
-        tracks, vis = LucasKanade().track(frames, queries)
+        tracker = make_tracker(args.tracker)
+        if getattr(tracker, "takes_mask", False):
+            tracks, vis = tracker.track(frames, queries, mask=mask)
+        else:
+            tracks, vis = tracker.track(frames, queries)
         t_track = time.perf_counter() - t
         t = time.perf_counter()
         deformable = any(w in ann["clip"] for w in ("jacket", "pasta"))
-        r = assess(frames, tracks, vis, mask, deformable=deformable)
+        r = assess(frames, tracks, vis, mask, deformable=deformable, **tracker_evidence(tracker))
         t_health = time.perf_counter() - t
         cells = [f"{c.severity} ({c.value:.3g})" if c.value is not None else c.severity for c in r.checks.values()]
         print(f"| {ann['clip']} | {len(frames)} | {'yes' if r.usable else 'no'} | " + " | ".join(cells) +
-              f" | {t_track:.2f} | {t_health:.2f} |")
+              f" | {t_track:.2f} | {t_health:.2f} | {t_track + t_health:.2f} |")
     return 0
 
 

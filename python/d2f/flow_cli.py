@@ -10,6 +10,8 @@ from d2f.cli import check_in_file, check_out_file, count, finite, positive, seed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from d2f.flow.track import DEFAULT_TRACKER, TRACKERS
+
     p = sub.add_parser("flow", help="extract the 3D object flow of a video (paper Sec. III-B)",
                        description="Localise the object on I0, sample query points, track them through the video, "
                                    "lift them to 3D in the robot frame and filter them; writes an ObjectFlow .npz, "
@@ -25,7 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     loc.add_argument("--mask", help="object mask image or .npy (nonzero = object)")
     loc.add_argument("--box", type=finite, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), help="object box [px], refined with GrabCut")
     loc.add_argument("--points", type=finite, nargs="+", metavar="UV", help="positive point prompts u v [u v …] [px], refined with GrabCut")
-    p.add_argument("--tracker", choices=["lk", "cotracker3", "cotracker3-online"], default="lk")
+    p.add_argument("--tracker", choices=list(TRACKERS), default=DEFAULT_TRACKER,
+                   help="motion: the real-video tracker (default); lk: Lucas-Kanade; dis: chained DIS; "
+                        "cotracker3[-online]: from --models-dir")
     p.add_argument("--depth-video", help="per-frame depth .npy (T×H×W) [m]; without it: --depth-model, else rigid mode")
     p.add_argument("--align-depth", action="store_true", help="the depth video is relative: align it to D0 (scale and shift)")
     p.add_argument("--depth-model", choices=["none", "depth-anything-v2"], default="none")
@@ -62,12 +66,7 @@ def _stages(args, inputs):
         localizer = loc.PointsGrabCut([args.points[i:i + 2] for i in range(0, len(args.points), 2)])
     else:
         localizer = loc.GroundedSam.from_models_dir(args.models_dir)
-    if args.tracker == "lk":
-        tracker = track.LucasKanade()
-    else:
-        online = args.tracker.endswith("online")
-        ckpt = models.model_path("cotracker3", args.models_dir) / ("scaled_online.pth" if online else "scaled_offline.pth")
-        tracker = track.CoTracker(models.model_path("co-tracker", args.models_dir), ckpt, online=online)
+    tracker = track.make_tracker(args.tracker, args.models_dir)
     if inputs.depth_video is not None:
         depth = dep.ProvidedDepth(inputs.depth_video, align=args.align_depth)
     elif args.depth_model == "depth-anything-v2":
@@ -111,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
     stages = _stages(args, inputs)
     opts = FlowOptions(n=args.num_points, seed=args.seed, movable_only=args.movable_only, smooth_window=args.smooth)
     flow = extract_flow(inputs, stages, opts, progress=not args.quiet)
-    from d2f.flow.health import assess
+    from d2f.flow.health import assess, tracker_evidence
 
-    health = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=args.deformable)
+    health = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=args.deformable,
+                    **tracker_evidence(stages.tracker))
     flow.provenance["health"] = health.to_dict()
     flow.save(out)
     health.save(out.with_name(out.stem + ".health.json"))

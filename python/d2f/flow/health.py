@@ -10,12 +10,14 @@ these and returns a :class:`HealthReport` (``usable`` and one check per cause, e
   the video; the median displacement of the RANSAC-homography inliers from frame 0, relative to the
   image diagonal (the camera of a manipulation video should stand still).
 - ``morphing`` — the object's own tracks stop moving like one body, or their appearance changes: a
-  windowed (5-frame) RANSAC affine fit of the visible object tracks, its median residual relative to
-  the object's size; a step rotation above 45° between frames (NovaPlan's switch rule); the median
-  colour change (CIELAB ΔE) at the tracked points against their frame-0 colour; with the real-video
-  tracker, the share of the points it followed whose colour changed in place within 3 frames (it
-  calls them occluded, so the colour test alone would not see the swap). The geometric tests are
-  relaxed for objects declared ``deformable``.
+  windowed (5-frame) RANSAC affine fit (full affine, on at least 6 points and 5 % of those queried)
+  of the visible object tracks, its median residual relative to the object's size; a step rotation
+  above 45° between frames (NovaPlan's switch rule); the median colour change (CIELAB ΔE, lightness
+  at half weight) at the tracked points against their frame-0 colour; with the real-video tracker,
+  the share of the points it followed whose colour changed in place within 3 frames (it calls them
+  occluded, so the colour test alone would not see the swap). The geometric tests are relaxed for
+  objects declared ``deformable``. The camera check uses the real-video tracker's background
+  homographies when it has them.
 - ``hallucination`` — a new, object-sized, still region away from the object (its frame-0 mask and its
   tracks' current hull, dilated by its size, and whatever new is attached to them: the hand holding
   it) that differs from I0, *appeared* (most of it unlike I0
@@ -55,6 +57,7 @@ THRESHOLDS = {
     "motion_px": (1.0, 1.0),               # the largest mean motion of a track [px/frame] (below: reject)
 }
 MIN_POINTS = 6
+LAB_WEIGHTS = np.array([0.5, 1.0, 1.0], np.float32)  # the colour test's weights on ΔL*, Δa*, Δb*
 HALLUCINATION_PERSIST = 4  # frames
 
 
@@ -236,7 +239,7 @@ def _window_change(change, T: int) -> np.ndarray | None:
     if c.shape != (T,):
         raise ValueError(f"expected appearance_change ({T},), got {c.shape}")
     c = np.nan_to_num(c, nan=0.0)
-    return np.convolve(c, np.ones(3), mode="full")[:T]
+    return np.minimum(np.convolve(c, np.ones(3), mode="full")[:T], 1.0)
 
 
 def _morphing(small, tr, visible, size, deformable, change=None) -> HealthCheck:
@@ -245,6 +248,9 @@ def _morphing(small, tr, visible, size, deformable, change=None) -> HealthCheck:
     cw, cr = THRESHOLDS["morphing_colour"]
     sw, sr = THRESHOLDS["morphing_step_deg"]
     resid, step, colour = np.zeros(T), np.zeros(T), np.zeros(T)
+    # the body tests fit what is left of the object, not a handful of survivors (too few points is
+    # the survival check's verdict): at least 6 points and 5 % of those queried
+    min_fit = max(MIN_POINTS, int(np.ceil(0.05 * n)))
     h, w = small.shape[1:3]
 
     off = np.arange(-2, 3)
@@ -262,17 +268,19 @@ def _morphing(small, tr, visible, size, deformable, change=None) -> HealthCheck:
     for t in range(1, T):
         vis = visible[t] & visible[0]
         if vis.sum() >= MIN_POINTS:
-            colour[t] = float(np.median(np.linalg.norm(lab_at(small[t], tr[t][vis]) - c0[vis], axis=1)))
+            # lightness at half weight: shading changes as a surface turns or nears a lamp, colour much less
+            colour[t] = float(np.median(np.linalg.norm((lab_at(small[t], tr[t][vis]) - c0[vis]) * LAB_WEIGHTS, axis=1)))
         k = max(0, t - 5)
         both = visible[t] & visible[k]
-        if both.sum() >= MIN_POINTS:
-            A, inl = cv2.estimateAffinePartial2D(tr[k][both].astype(np.float32), tr[t][both].astype(np.float32),
+        if both.sum() >= min_fit:
+            # a full affine: a part turning in depth foreshortens (a similarity would call that morphing)
+            A, inl = cv2.estimateAffine2D(tr[k][both].astype(np.float32), tr[t][both].astype(np.float32),
                                                  method=cv2.RANSAC, ransacReprojThreshold=3.0)
             if A is not None:
                 pred = tr[k][both] @ A[:, :2].T + A[:, 2]
                 resid[t] = float(np.median(np.linalg.norm(pred - tr[t][both], axis=1))) / size
         prev = visible[t] & visible[t - 1]
-        if prev.sum() >= MIN_POINTS:
+        if prev.sum() >= min_fit:
             A, _ = cv2.estimateAffinePartial2D(tr[t - 1][prev].astype(np.float32), tr[t][prev].astype(np.float32),
                                                method=cv2.RANSAC, ransacReprojThreshold=3.0)
             if A is not None:

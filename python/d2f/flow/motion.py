@@ -50,7 +50,6 @@ queries, re-acquired, background points, corrected) and the time.
 from __future__ import annotations
 
 import time
-import warnings
 
 import cv2
 import numpy as np
@@ -60,6 +59,19 @@ from d2f.flow.dis import _PRESETS, bilinear
 __all__ = ["MotionTracker"]
 
 LAB_WEIGHTS = np.array([0.5, 1.0, 1.0], np.float32)  # the colour test's weights on ΔL*, Δa*, Δb*
+
+
+def _masked_median(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Per row, the median over axis 1 of ``d`` (N, K, c) where ``valid`` (N, K): NaN where none."""
+    x = np.where(valid[..., None], d, np.inf)
+    x = np.sort(x, axis=1)
+    cnt = valid.sum(axis=1)
+    lo = np.maximum((cnt - 1) // 2, 0)
+    hi = np.maximum(cnt // 2, 0)
+    rows = np.arange(len(d))
+    m = 0.5 * (x[rows, lo] + x[rows, hi])
+    m[cnt == 0] = np.nan
+    return m
 
 
 def _hull_mask(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -89,7 +101,7 @@ class MotionTracker:
                  consistency_px: float = 2.5, consistency_rel: float = 0.25, ncc_seen: float = 0.0,
                  ncc_reacquire: float = 0.75, patch: int = 9, support: int = 300, neighbours: int = 10,
                  search_every: int = 3, search_px: float = 40.0, agree_px: float = 4.0,
-                 colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 300,
+                 colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 150,
                  flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0,
                  max_search: int = 256, colour_drift: float = 1.5):
         if flow not in ("lk", "dis"):
@@ -201,9 +213,7 @@ class MotionTracker:
         valid &= reliable[j]
         d = np.where(valid[..., None], disp[j], np.nan)                       # (N, K, 2)
         cnt = valid.sum(axis=1)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(d, axis=1)                                     # (N, 2), NaN where none
+        med = _masked_median(d, valid)                                        # (N, 2), NaN where none
         dev = np.linalg.norm(d - med[:, None], axis=2)
         tol = 1.0 + 0.3 * np.linalg.norm(np.nan_to_num(med), axis=1)
         w = (valid & (np.nan_to_num(dev, nan=np.inf) <= tol[:, None])).astype(np.float64)
@@ -252,7 +262,7 @@ class MotionTracker:
         scale = np.array([size[0] / W, size[1] / H])
         dis = cv2.DISOpticalFlow_create(_PRESETS[self.preset])
         lk = dict(winSize=(self.lk_win, self.lk_win), maxLevel=3, minEigThreshold=1e-4, flags=cv2.OPTFLOW_LK_GET_MIN_EIGENVALS,
-                  criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 0.01))
+                  criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.03))
 
         def gray(rgb):
             g = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
@@ -295,6 +305,7 @@ class MotionTracker:
         streak = started.astype(np.int64)                                      # frames seen in a row
         corrected = np.zeros(T, np.int64)
         change = np.zeros(T)                                                   # share recoloured in place
+        n_started = int(started.sum())
         seen = started.copy()
         candidate = np.zeros(N, bool)                                         # re-found by search, to confirm
         bar = None
@@ -314,16 +325,16 @@ class MotionTracker:
                 back = bilinear(bwd, p1 * scale) / scale
                 fb = np.linalg.norm(p1 + back - p, axis=1)
             else:  # pyramidal Lucas–Kanade on the points (and the background grid), forward and backward
+                # the background grid goes forward only: its homography's RANSAC rejects what LK got wrong
                 allp = np.concatenate([pw, bg_grid.astype(np.float64)]).astype(np.float32).reshape(-1, 1, 2)
                 q1, st1, _ = cv2.calcOpticalFlowPyrLK(prev, cur, allp, None, **lk)
-                qb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, q1, None, **lk)
+                qb, st2, _ = cv2.calcOpticalFlowPyrLK(cur, prev, q1[:N], None, **lk)
                 q1, qb = q1.reshape(-1, 2).astype(np.float64), qb.reshape(-1, 2).astype(np.float64)
-                okl = (st1.ravel() == 1) & (st2.ravel() == 1)
-                fbw = np.where(okl, np.linalg.norm(qb - allp.reshape(-1, 2), axis=1), np.inf)
+                okl = (st1.ravel()[:N] == 1) & (st2.ravel() == 1)
+                fb = np.where(okl, np.linalg.norm(qb - pw, axis=1), np.inf) / scale.mean()
                 disp = (q1[:N] - pw) / scale
                 p1 = p + disp
-                fb = fbw[:N] / scale.mean()
-                bg_disp = np.where((fbw[N:] <= 1.0)[:, None], q1[N:] - bg_grid, np.nan)
+                bg_disp = np.where((st1.ravel()[N:] == 1)[:, None], q1[N:] - bg_grid, np.nan)
             mag = np.linalg.norm(disp, axis=1)
             fb_ok = fb <= self.fb_px + self.fb_rel * mag
             inside = (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
@@ -396,7 +407,8 @@ class MotionTracker:
                     recoloured = int((off & ~hand & seen[idx]).sum())
                     now[idx[off]] = False
                 now[idx[hand]] = False
-            change[t] = recoloured / max(int(held), 1)
+            # of what it followed (at least a quarter of the object: a few survivors say little)
+            change[t] = recoloured / max(int(held), 0.25 * n_started, 1)
             # nor does a point come back alone: at least two of its neighbours must be seen with it
             back = now & ~seen
             if back.any():
@@ -459,10 +471,9 @@ class MotionTracker:
         valid = (nbr >= 0)
         j = np.where(valid, nbr, 0)
         d = np.where(valid[..., None], raw[j], np.nan)
-        have = np.all(np.isfinite(d), axis=2).sum(axis=1)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(d, axis=1)
+        ok_d = np.all(np.isfinite(d), axis=2)
+        have = ok_d.sum(axis=1)
+        med = _masked_median(d, ok_d)
         own = np.all(np.isfinite(raw), axis=1)
         ok = own & ((have < 2) | (np.linalg.norm(raw - med, axis=1) <= self.agree_px))
         out = np.full((N, 2), np.nan)

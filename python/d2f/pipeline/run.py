@@ -115,7 +115,7 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
 def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, box=None, mask=None,
               localizer: str | None = None, models_dir=None, depth_video=None, robot: str = "franka_panda", q0=None,
               out, num_points: int = 600, steps: int = 48, speed: float = 0.3, hand: bool = True, force: bool = False,
-              deformable: bool = False, log=None) -> dict:
+              deformable: bool = False, tracker: str | None = None, log=None) -> dict:
     """``d2f run --rgb … --depth … --camera … --video … (--point|--box|--mask) --out DIR`` (module doc).
     Returns the summary (a `RunSummary` as a dict)."""
     from d2f.flow import read_video
@@ -175,7 +175,7 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             t = time.perf_counter()
             say("flow ...")
             flow = perceive_flow(obs, vid, loc, num_points=num_points, depth="video" if dv is not None else "rigid",
-                                 hand=hand, warn=warn, deformable=deformable)
+                                 hand=hand, warn=warn, deformable=deformable, tracker=tracker)
             S.timings_s["flow"] = round(time.perf_counter() - t, 3)
             flow.save(stage_dir / "flow.npz")
             S.artifacts["flow"] = str(out / "flow.npz")

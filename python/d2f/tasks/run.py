@@ -63,6 +63,7 @@ class RunOptions:
     scene: str | None = None
     force: bool = False           # plan even from a flow its health check calls unusable
     dream_failure: str | None = None  # the sim dreamer's video goes wrong on purpose (issue 13): morph | hallucinate | camera
+    tracker: str | None = None    # d2f.flow.track.make_tracker name (None: the offline default, the real-video tracker)
 
 
 GRASP_CLEARANCE = 0.008  # [m] each side: d2f::cloud::GraspOptions::clearance, in the candidates' widths
@@ -315,7 +316,7 @@ def _flow(obs, video, spec: TaskSpec, oracle, opts: RunOptions, S, warn):
         loc = make_localizer(LocalizerSpec(point=click), obs)
         depth = opts.depth if opts.depth != "auto" else ("video" if getattr(video, "depth", None) is not None else "rigid")
         flow = perceive_flow(obs, video, loc, num_points=opts.num_points, depth=depth, hand=opts.hand,
-                             object_name=spec.object, warn=warn)
+                             object_name=spec.object, warn=warn, tracker=opts.tracker)
     except ValueError as e:
         raise _Failure("flow", str(e)) from None
     flow.provenance["mask"] = "depth-region from the user's click (played by the oracle)"
