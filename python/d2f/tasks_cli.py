@@ -84,6 +84,8 @@ def _common(p) -> None:
     p.add_argument("--frames", type=count(2, MAX_FRAMES), default=40, help="dreamed video length")
     p.add_argument("--num-points", type=count(1, MAX_POINTS), default=600, help="flow query points")
     p.add_argument("--steps", type=count(2, MAX_STEPS), default=48, help="plan steps")
+    p.add_argument("--tracker", choices=["motion", "lk", "dis"], default="motion",
+                   help="the 2D tracker of the flow: motion, the real-video tracker (default); lk: Lucas-Kanade; dis: chained DIS")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -105,7 +107,8 @@ def _options(args):
     return RunOptions(generator=_generator(args), video=getattr(args, "video", None),
                       frames=args.frames, num_points=args.num_points, steps=args.steps, oracle=bool(getattr(args, "oracle", False)),
                       depth=getattr(args, "dream_depth", "auto"), scene=getattr(args, "scene", None),
-                      force=bool(getattr(args, "force", False)), dream_failure=getattr(args, "dream_failure", None))
+                      force=bool(getattr(args, "force", False)), dream_failure=getattr(args, "dream_failure", None),
+                      tracker=getattr(args, "tracker", None))
 
 
 def verdict(s: dict) -> str:
@@ -188,7 +191,8 @@ def run_files_cli(args) -> int:
     s = run_files(rgb=args.rgb, depth=args.depth_image, camera=args.camera, video=args.video, instruction=args.instruction,
                   point=args.point, box=args.box, mask=args.mask, localizer=args.localizer, models_dir=args.models_dir,
                   depth_video=args.depth_video, robot=args.robot, q0=args.q0, out=args.out, num_points=args.num_points,
-                  steps=args.steps, hand=not args.no_hand, force=args.force, deformable=args.deformable, log=log)
+                  steps=args.steps, hand=not args.no_hand, force=args.force, deformable=args.deformable,
+                  tracker=args.tracker, log=log)
     if s["stage"] is None:
         print(f"PLANNED: {s['plan']['waypoints']} waypoints, {s['plan']['duration_s']:.2f} s, mean point error "
               f"{1000 * s['plan']['mean_point_error_m']:.1f} mm (not executed); {s['timings_s']['total']:.1f} s")

@@ -119,6 +119,7 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
     """``d2f run --rgb … --depth … --camera … --video … (--point|--box|--mask) --out DIR`` (module doc).
     Returns the summary (a `RunSummary` as a dict)."""
     from d2f.flow import read_video
+    from d2f.flow.track import DEFAULT_TRACKER
     from d2f.pipeline.flow import LocalizerSpec, make_localizer, perceive_flow
     from d2f.pipeline.grasp import grasp_set
     from d2f.pipeline.summary import Perception, RunSummary
@@ -158,7 +159,8 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
                                          hand="mediapipe on the video's frames; else the nearest grasp to the movable part"
                                          if hand else "none: the nearest grasp to the movable part",
                                          grasp_cloud="D0 inside the localised mask (its moving part's pixels by the movable-part filter)",
-                                         obstacles="D0 minus the object minus the RANSAC table plane (PCL)"),
+                                         obstacles="D0 minus the object minus the RANSAC table plane (PCL)",
+                                         tracker=tracker or DEFAULT_TRACKER),
                    options={"robot": robot, "q0": q_start.tolist(), "num_points": num_points, "steps": steps, "speed": speed},
                    success=None, prompt=instruction)
     S.provenance["inputs"] = {"rgb": str(rgb), "depth": str(depth), "camera": str(camera), "video": str(video),

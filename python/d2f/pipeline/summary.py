@@ -22,6 +22,7 @@ class Perception:
     grasp_cloud: str
     obstacles: str
     click: str | None = None
+    tracker: str = ""        # the 2D tracker of the flow (d2f.flow.track.make_tracker's name)
 
 
 @dataclass

@@ -14,11 +14,12 @@ from d2f.tasks.specs import task_spec
 __all__ = ["evaluate_tasks", "format_table"]
 
 
-def format_table(rows: list[dict], command: str = "", oracle: bool = False) -> str:
+def format_table(rows: list[dict], command: str = "", oracle: bool = False, tracker: str | None = None) -> str:
     """Markdown: task | successes | mean metric | failures by stage, under a line saying whether
-    perception was oracle (simulator truth) or not."""
+    perception was oracle (simulator truth) or not, and which 2D tracker made the flows."""
     lines = [("Perception: **oracle** (simulator truth stands in for perception — an upper bound)" if oracle else
-              "Perception: **not oracle** (the robot's RGB-D view, one click, the video; the simulator dreams and judges only)"),
+              "Perception: **not oracle** (the robot's RGB-D view, one click, the video; the simulator dreams and judges only)")
+             + (f"; tracker: {tracker}" if tracker else ""),
              "", "| task | success | metric (mean) | failures |", "|---|---|---|---|"]
     for r in rows:
         fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failures"].items())) or "—"
@@ -62,7 +63,9 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
                      "oracle": bool(getattr(options, "oracle", False)), "wall_s": round(time.perf_counter() - t0, 1)})
     oracle = bool(getattr(options, "oracle", False))
     command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed}{' --oracle' if oracle else ''} --out {out}"
-    table = format_table(rows, command, oracle=oracle)
+    from d2f.flow.track import DEFAULT_TRACKER
+
+    table = format_table(rows, command, oracle=oracle, tracker=getattr(options, "tracker", None) or DEFAULT_TRACKER)
     write_bytes_atomic(out / "table.md", table.encode())
     write_bytes_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
     return table

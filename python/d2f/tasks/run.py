@@ -66,6 +66,12 @@ class RunOptions:
     tracker: str | None = None    # d2f.flow.track.make_tracker name (None: the offline default, the real-video tracker)
 
 
+def _tracker_name(name: str | None) -> str:
+    from d2f.flow.track import DEFAULT_TRACKER
+
+    return name or DEFAULT_TRACKER
+
+
 GRASP_CLEARANCE = 0.008  # [m] each side: d2f::cloud::GraspOptions::clearance, in the candidates' widths
 PINCH_SHARE = 0.6  # a grasp closing to under this share of the object's width there has pinched an edge
 
@@ -93,7 +99,8 @@ def _perception(opts: RunOptions, click=None):
                       grasp_cloud="D0 inside the localised mask (its moving part's pixels by the movable-part filter)",
                       obstacles="D0 minus the object minus the RANSAC table plane (PCL)",
                       click=None if click is None else f"({click[0]}, {click[1]}): the user's click, played by the oracle "
-                                                       "(the object's visible centre); nothing else of its mask")
+                                                       "(the object's visible centre); nothing else of its mask",
+                      tracker=_tracker_name(opts.tracker))
 
 
 def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: RunOptions | None = None,
