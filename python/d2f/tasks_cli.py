@@ -97,7 +97,7 @@ def _generator(args) -> str:
     if gen == "sim" and getattr(args, "video", None):
         raise ValueError("--video is read by --video-generator file; the sim generator dreams its own video")
     if gen == "file" and not Path(args.video).exists():
-        raise FileNotFoundError(f"video not found: {args.video}")
+        raise FileNotFoundError(f"no video at {args.video}")
     return gen
 
 

@@ -261,7 +261,7 @@ BAD_INPUT = [
     ("run --steps 0", ["run", "--task", "bread_in_bowl", "--steps", "0", "--out", "o"], "steps"),
     ("run --video with the sim generator", ["run", "--task", "bread_in_bowl", "--video-generator", "sim", "--video", "x.npy",
                                             "--out", "o"], "--video-generator file"),
-    ("run --video missing", ["run", "--task", "bread_in_bowl", "--video", "nothere.mp4", "--out", "o"], "video not found"),
+    ("run --video missing", ["run", "--task", "bread_in_bowl", "--video", "nothere.mp4", "--out", "o"], "no video at"),
     ("run --video-generator file without --video", ["run", "--task", "bread_in_bowl", "--video-generator", "file",
                                                     "--out", "o"], "needs --video"),
     ("eval seed + trials too large", ["eval", "--task", "push_t", "--seed", str(2**32 - 1), "--trials", "3", "--out", "o"],
