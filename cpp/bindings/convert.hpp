@@ -26,6 +26,14 @@ enum class ArrayKind { kNumber, kMask };
 void check_real_array(pybind11::handle obj, int min_ndim, int max_ndim, const char* name = nullptr,
                       ArrayKind kind = ArrayKind::kNumber);
 
+/// `obj` as an int: ValueError (not pybind11's TypeError) for a bool, a non-integer, or a value
+/// outside int's range.
+int int_from(pybind11::handle obj, const char* name);
+
+/// Throws ValueError: `obj` (a real array) does not have the shape `rows`×`cols` (Eigen::Dynamic: any)
+/// that the argument needs.
+[[noreturn]] void throw_shape_mismatch(pybind11::handle obj, int rows, int cols);
+
 /// `obj` checked by check_real_array, then as a C-contiguous array of T (a copy only if needed).
 template <typename T>
 pybind11::array_t<T, pybind11::array::c_style | pybind11::array::forcecast> real_array(
@@ -49,7 +57,10 @@ struct d2f_checked_ref_caster {
   bool load(handle src, bool convert) {
     if (!convert && !isinstance<array>(src)) return false;
     ::d2f::bindings::check_real_array(src, MinNdim, MaxNdim);
-    if (!inner_.load(src, convert)) return false;
+    if (!inner_.load(src, convert)) {
+      if (!convert) return false;  // pybind11 retries with conversion
+      ::d2f::bindings::throw_shape_mismatch(src, Type::RowsAtCompileTime, Type::ColsAtCompileTime);
+    }
     const Equivalent& e = inner_;
     ref_ = std::make_unique<Type>(e);
     return true;

@@ -65,11 +65,11 @@ void bind_sim(py::module_& parent) {
   py::module_ m = parent.def_submodule("sim", "Bullet simulation: scenes, the Franka, grasping, pushing, RGB-D cameras.");
 
   py::class_<Camera>(m, "Camera", "A pinhole camera: OpenCV convention, K 3x3, T_robot_cam camera -> robot base.")
-      .def(py::init([](int width, int height, const Eigen::Ref<const Eigen::MatrixXd>& K, const Eigen::Ref<const Eigen::MatrixXd>& T_robot_cam,
-                       const std::string& name, double near, double far) {
+      .def(py::init([](const py::object& width, const py::object& height, const Eigen::Ref<const Eigen::MatrixXd>& K,
+                       const Eigen::Ref<const Eigen::MatrixXd>& T_robot_cam, const std::string& name, double near, double far) {
              Camera c;
-             c.width = width;
-             c.height = height;
+             c.width = int_from(width, "width");
+             c.height = int_from(height, "height");
              c.K = to_mat3(K, "K");
              c.T_robot_cam = to_pose4(T_robot_cam, "T_robot_cam");
              c.name = name;
@@ -80,8 +80,12 @@ void bind_sim(py::module_& parent) {
            py::kw_only(), py::arg("width"), py::arg("height"), py::arg("K"), py::arg("T_robot_cam"), py::arg("name") = "camera",
            py::arg("near") = 0.01, py::arg("far") = 10.0)
       .def_readwrite("name", &Camera::name)
-      .def_readwrite("width", &Camera::width)
-      .def_readwrite("height", &Camera::height)
+      .def_property(
+          "width", [](const Camera& c) { return c.width; },
+          [](Camera& c, const py::object& v) { c.width = int_from(v, "width"); })
+      .def_property(
+          "height", [](const Camera& c) { return c.height; },
+          [](Camera& c, const py::object& v) { c.height = int_from(v, "height"); })
       .def_property(
           "K", [](const Camera& c) { return c.K; },
           [](Camera& c, const Eigen::Ref<const Eigen::MatrixXd>& K) { c.K = to_mat3(K, "K"); }, "3x3 intrinsics")

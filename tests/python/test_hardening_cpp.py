@@ -233,3 +233,22 @@ def test_the_controller_example_refuses_a_plan_that_starts_away_from_the_arm(tmp
     _write_d2ftraj(tmp_path / "near.d2ftraj", [0.0, 2.0], near, lower, upper)
     out = subprocess.run([str(exe), str(tmp_path / "near.d2ftraj")], capture_output=True, text=True, timeout=120)
     assert "plan refused" not in out.stderr, out.stderr
+
+
+def test_shape_mismatch_is_a_value_error():
+    pts = np.random.default_rng(2).uniform(size=(10, 3))
+    with pytest.raises(ValueError, match=r"expected an array of shape \(N, 3\), got shape \(10, 4\)"):
+        _core.knn(np.zeros((10, 4)), pts, 2)
+
+
+def test_camera_sizes_beyond_int_are_value_errors():
+    K = np.array([[8.0, 0, 4], [0, 8, 3], [0, 0, 1]])
+    for bad in (2**31, 2**40, -2**40):
+        with pytest.raises(ValueError, match="within int's range"):
+            _core.sim.Camera(width=bad, height=6, K=K, T_robot_cam=np.eye(4))
+    with pytest.raises(ValueError, match="as an integer"):
+        _core.sim.Camera(width=8.5, height=6, K=K, T_robot_cam=np.eye(4))
+    cam = _core.sim.Camera(width=np.int64(8), height=6, K=K, T_robot_cam=np.eye(4))
+    assert (cam.width, cam.height) == (8, 6)
+    with pytest.raises(ValueError, match="within int's range"):
+        cam.height = 2**40

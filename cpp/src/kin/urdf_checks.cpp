@@ -117,6 +117,18 @@ void check_model(const urdf::ModelInterface& model, const std::string& origin) {
         !std::isfinite(o.rotation.z) || !std::isfinite(o.rotation.w)) {
       invalid("joint '" + name + "'" + where + " has an origin that is not finite");
     }
+    // Finite but huge offsets sum to inf along a chain (FK would return inf).
+    if (std::abs(o.position.x) > kMaxUrdfLength || std::abs(o.position.y) > kMaxUrdfLength ||
+        std::abs(o.position.z) > kMaxUrdfLength) {
+      std::ostringstream os;
+      os << "joint '" << name << "'" << where << " has origin xyz (" << o.position.x << ", " << o.position.y << ", "
+         << o.position.z << "), beyond the bound |x| <= " << kMaxUrdfLength << " m";
+      invalid(os.str());
+    }
+    if (moving && (std::abs(joint->axis.x) > kMaxUrdfLength || std::abs(joint->axis.y) > kMaxUrdfLength ||
+                   std::abs(joint->axis.z) > kMaxUrdfLength)) {
+      invalid("joint '" + name + "'" + where + " has an axis with a component beyond 1000 (it is a direction)");
+    }
     if (joint->limits && moving) {
       const urdf::JointLimits& l = *joint->limits;
       if (!(l.velocity > 0.0) || !std::isfinite(l.velocity)) {
@@ -131,8 +143,12 @@ void check_model(const urdf::ModelInterface& model, const std::string& origin) {
            << ": it must be finite and > 0 (URDF requires it; 0 is not 'unlimited')";
         invalid(os.str());
       }
-      if (joint->type != urdf::Joint::CONTINUOUS && (std::isnan(l.lower) || std::isnan(l.upper))) {
-        invalid("joint '" + name + "'" + where + " has a position limit that is NaN");
+      if (joint->type != urdf::Joint::CONTINUOUS &&
+          (!(std::abs(l.lower) <= kMaxUrdfLimit) || !(std::abs(l.upper) <= kMaxUrdfLimit))) {
+        std::ostringstream os;
+        os << "joint '" << name << "'" << where << " has position limits [" << l.lower << ", " << l.upper
+           << "]: they must be finite and within +-" << kMaxUrdfLimit;
+        invalid(os.str());
       }
     }
   }

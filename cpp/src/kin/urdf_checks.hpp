@@ -12,12 +12,19 @@ namespace d2f::kin::detail {
 /// and overflows the stack on a few ten thousand).
 constexpr int kMaxUrdfDepth = 100;
 
+/// Largest |joint origin offset| [m] and |axis component| accepted: finite but huge values (1e308)
+/// sum to inf along a chain.
+constexpr double kMaxUrdfLength = 1e3;
+/// Largest |position limit| [rad or m] accepted: IK draws restarts uniformly between the limits.
+constexpr double kMaxUrdfLimit = 1e6;
+
 /// Refuses text nested deeper than kMaxUrdfDepth elements, before any XML parser recurses into it.
 void check_urdf_text(const std::string& xml, const std::string& origin);
 
 /// Refuses what would make a tree walk hang or a chain compute NaN: a joint whose parent is its own
 /// child, a link that is the child of two joints, a cycle of joints, a moving joint whose axis is
-/// zero or not finite, non-finite joint origins, and velocity or effort limits that are not > 0.
+/// zero, not finite or beyond kMaxUrdfLength, joint origins beyond kMaxUrdfLength, position limits
+/// beyond kMaxUrdfLimit, and velocity or effort limits that are not > 0.
 /// URDF requires both attributes of <limit> and urdfdom refuses a <limit> without them, so 0 is an
 /// explicit zero, not "not given": it was read as "unlimited" before and is refused now. (A
 /// continuous joint without <limit> stays unlimited.)

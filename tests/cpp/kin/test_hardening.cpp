@@ -92,6 +92,17 @@ TEST(UrdfHardening, VelocityAndEffortLimitsMustBePositive) {  // 0 and -1 became
   }
 }
 
+TEST(UrdfHardening, HugeOriginsAndLimitsAreRefused) {  // 1e308 origins loaded; FK summed them to inf
+  const std::string big = "<origin xyz=\"1e308 0 0\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>";
+  std::string xml = robot(links({"r", "a", "b"}) +
+                          "<joint name=\"j1\" type=\"revolute\"><parent link=\"r\"/><child link=\"a\"/>" + big + "</joint>" +
+                          "<joint name=\"j2\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>" + big + "</joint>");
+  EXPECT_REFUSED(RobotModel::from_urdf_string(xml, "r", "b"), "beyond the bound |x| <= 1000 m");
+  const std::string limits = robot(links({"r", "a"}) +
+                                   joint("j1", "r", "a", "<axis xyz=\"0 0 1\"/><limit lower=\"-1e308\" upper=\"1\" effort=\"10\" velocity=\"1\"/>"));
+  EXPECT_REFUSED(RobotModel::from_urdf_string(limits, "r", "a"), "position limits");
+}
+
 TEST(SplineHardening, LimitRatiosChecksItsArgumentsInTheCore) {  // read out of range for C++ callers
   const auto traj = spline::JointTrajectory::time_parameterize(Eigen::MatrixXd::Random(4, 3), Eigen::VectorXd::Ones(3),
                                                                Eigen::VectorXd::Ones(3));
