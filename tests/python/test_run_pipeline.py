@@ -87,13 +87,15 @@ def test_grasp_window_ends_when_the_hand_lets_go():
 
 
 def test_a_flow_without_visible_points_fails_honestly(tmp_path, monkeypatch):
-    from d2f.flow import track
+    from d2f.flow import motion, track
 
-    def blind(self, frames, queries, progress=False):
+    def blind(self, frames, queries, progress=False, mask=None):
         T = len(frames)
         return np.repeat(queries[None], T, axis=0), np.zeros((T, len(queries)), bool)
 
+    # whichever tracker runs (the default is the real-video tracker) sees nothing
     monkeypatch.setattr(track.LucasKanade, "track", blind)
+    monkeypatch.setattr(motion.MotionTracker, "track", blind)
     s = run_task("bread_in_bowl", 1, tmp_path, SMALL)
     assert s["success"] is False and s["stage"] == "flow" and "visible" in s["reason"]
     assert json.loads((tmp_path / "summary.json").read_text())["success"] is False

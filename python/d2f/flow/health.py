@@ -47,9 +47,10 @@ __all__ = ["HealthCheck", "HealthReport", "assess", "tracker_evidence", "THRESHO
 THRESHOLDS = {
     "camera_motion": (0.006, 0.02),       # median background displacement / image diagonal
     "morphing_residual": (0.04, 0.10),     # windowed affine residual / object size
-    "morphing_colour": (15.0, 25.0),       # median CIELAB ΔE of the tracked points from frame 0
+    "morphing_colour": (18.0, 30.0),       # median CIELAB ΔE (lightness at half weight) of the tracked points from frame 0
     "morphing_step_deg": (30.0, 45.0),     # rotation between consecutive frames (NovaPlan: 45°)
-    "morphing_change": (0.3, 0.5),         # share of the followed points recoloured in place within 3 frames
+    "morphing_change": (0.5, 0.75),        # share of the followed points recoloured in place within 3 frames
+    #                                        (an object turning a printed side into view recolours some; a swap, all)
     "hallucination_area": (0.3, 0.5),      # a new still region's area / the object's area
     "survival_end": (0.3, 0.0),            # visible share at the last frame (warn below; never rejects alone:
     #                                        an object may leave the view or hide under the hand at the end)
@@ -330,8 +331,14 @@ def _hallucination(small, tr, visible, m0, size, area, kernel: int = 5) -> Healt
         still = absmax(small[t], small[max(0, t - 3)]) <= 10
         m = new[t] & still
         now = np.zeros(m.shape, bool)
+        # where the object is now: its visible tracks, else the positions a tracker carries for the
+        # hidden ones (the real-video tracker's estimates; NaN for trackers that drop them)
+        h_, w_ = m.shape
         vis = visible[t]
-        if vis.sum() >= 3:  # where the object's tracks are now
+        if vis.sum() < 3:
+            vis = np.all(np.isfinite(tr[t]), axis=1)
+            vis &= (tr[t][:, 0] >= 0) & (tr[t][:, 0] < w_) & (tr[t][:, 1] >= 0) & (tr[t][:, 1] < h_)
+        if vis.sum() >= 3:
             hull = cv2.convexHull(tr[t][vis].astype(np.float32)).astype(np.int32)
             hm = np.zeros(m.shape, np.uint8)
             cv2.fillConvexPoly(hm, hull, 1)
@@ -350,7 +357,7 @@ def _hallucination(small, tr, visible, m0, size, area, kernel: int = 5) -> Healt
             R = lab == i
             cover = new[: t + 1, R].mean(axis=1)  # share of the region unlike I0, per frame
             first = int(np.argmax(cover >= 0.5)) if (cover >= 0.5).any() else t
-            if first >= 1 and cover[first - 1] < 0.2:  # it appeared, rather than arrived
+            if first >= 1 and cover[first - 1] < 0.2 and not _came_in(new, R, first):  # appeared, not arrived
                 big.append(i)
         region = np.isin(lab, big) if big else None
         persist = persist + 1 if region is not None and (prev is None or (region & prev).sum() > 0.3 * region.sum()) else 0
@@ -362,6 +369,20 @@ def _hallucination(small, tr, visible, m0, size, area, kernel: int = 5) -> Healt
     return HealthCheck(sev, best, [aw, ar], frames if sev != "ok" else [],
                        f"a new object-sized region ({best:.2f}× the object's area) appears away from the object and stays"
                        if sev != "ok" else "no new object appears")
+
+
+def _came_in(new: np.ndarray, R: np.ndarray, first: int) -> bool:
+    """Whether what fills region ``R`` at frame ``first`` came in: it touches the image's border, or a
+    ring around it (half its size wide) was largely unlike I0 in the two frames before (a hand or arm
+    reaching in crosses it; an object that materialises leaves it as it was)."""
+    if R[0].any() or R[-1].any() or R[:, 0].any() or R[:, -1].any():
+        return True  # at the image's border: it may have come in from outside the view
+    r = max(3, int(0.5 * np.sqrt(R.sum())))
+    ring = cv2.dilate(R.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=r).astype(bool) & ~R
+    if not ring.any():
+        return False
+    before = new[max(0, first - 2):first, ring]
+    return bool(before.size and before.mean(axis=1).max() >= 0.3)
 
 
 def _survival(visible) -> HealthCheck:
