@@ -63,6 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     _common(e)
     e.add_argument("--out", required=True, help="output folder")
     e.add_argument("--artifacts", action="store_true", help="also write each trial's videos, flow and plan")
+    e.add_argument("--workers", type=count(1, 256), default=1,
+                   help="trials run in this many processes at once (the table is the same for any number)")
+    e.add_argument("--resume", action="store_true", help="do not run again the trials whose summary.json is complete")
     add_ablation_arguments(e.add_argument_group("Push-T (--task push_t)"), trials=False)
     e.set_defaults(func=evaluate)
 
@@ -169,7 +172,8 @@ def evaluate(args) -> int:
         raise ValueError("--dynamics applies to --task push_t only")
     opts = _options(args)
     opts.write_artifacts = bool(args.artifacts)
-    table = evaluate_tasks(args.task, args.trials, args.seed, args.out, opts, progress=not args.quiet)
+    table = evaluate_tasks(args.task, args.trials, args.seed, args.out, opts, progress=not args.quiet,
+                           workers=args.workers, resume=args.resume)
     print(table)
     return 0
 

@@ -11,7 +11,7 @@ from d2f._atomic import write_bytes_atomic
 from d2f.tasks.run import RunOptions, run_task
 from d2f.tasks.specs import task_spec
 
-__all__ = ["evaluate_tasks", "format_table"]
+__all__ = ["evaluate_tasks", "format_table", "run_trial"]
 
 
 def format_table(rows: list[dict], command: str = "", oracle: bool = False, tracker: str | None = None) -> str:
@@ -29,38 +29,113 @@ def format_table(rows: list[dict], command: str = "", oracle: bool = False, trac
     return "\n".join(lines) + "\n"
 
 
-def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | None = None, progress: bool = True) -> str:
+def run_trial(task: str, seed: int, trial_dir: str | Path, options: RunOptions | None) -> dict:
+    """One trial, in this process or a worker's: `run_task`'s summary reduced to what the table needs
+    (a crash is recorded as a failure at stage "error" and its summary written, never raised)."""
+    t0 = time.perf_counter()
+    try:
+        s = run_task(task, seed, trial_dir, options)
+    except Exception as e:  # one trial's crash never loses the table: it is recorded and counted
+        s = {"task": task, "title": task_spec(task).title, "seed": seed, "success": False, "metric": None,
+             "metric_name": None, "stage": "error", "reason": f"{type(e).__name__}: {e}",
+             "perception": {"oracle": bool(getattr(options, "oracle", False))}}
+        write_bytes_atomic(Path(trial_dir) / "summary.json", json.dumps(s, indent=2).encode())
+    return _record(s, task, seed, time.perf_counter() - t0)
+
+
+def _record(s: dict, task: str, seed: int, wall_s: float | None) -> dict:
+    return {"task": task, "seed": seed, "success": bool(s.get("success")),
+            "metric": None if s.get("metric") is None else float(s["metric"]), "metric_name": s.get("metric_name"),
+            "stage": s.get("stage"), "reason": None if s.get("reason") is None else str(s["reason"]),
+            "wall_s": None if wall_s is None else round(wall_s, 2)}
+
+
+def _finished(trial_dir: Path, task: str, seed: int) -> dict | None:
+    """The record of a trial whose summary.json is complete (for ``resume``), else None."""
+    try:
+        s = json.loads((trial_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(s, dict) or s.get("seed") != seed or "success" not in s or "stage" not in s:
+        return None
+    return _record(s, task, seed, None)
+
+
+def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | None = None, progress: bool = True,
+                   workers: int = 1, resume: bool = False) -> str:
     """Runs ``trials`` trials of each task (trial k: seed ``seed + k``), writes ``out/<task>/trials/<k>/
-    summary.json`` (``out/trials/<k>`` for a single task) and ``out/table.md``; returns the table."""
+    summary.json`` (``out/trials/<k>`` for a single task), streams one line per finished trial to
+    ``out/trials.jsonl``, and writes ``out/table.md`` and ``out/table.json``; returns the table.
+
+    ``workers`` > 1: the trials run in a pool of that many processes (spawned, each trial seeded as in
+    one process: the table is the same for any number of workers; the order of ``trials.jsonl`` is the
+    order trials finish in). ``resume``: trials whose summary.json is complete are not run again.
+    The wall time and the number of workers go to ``out/eval.json``, not into the table."""
+    if workers < 1:
+        raise ValueError(f"expected workers >= 1, got {workers}")
     out = Path(out)
     tasks = [tasks] if isinstance(tasks, str) else list(tasks)
+    bases = {task: (out if len(tasks) == 1 else out / task) for task in tasks}
+    jobs = [(task, k) for task in tasks for k in range(trials)]
+    results: dict[tuple[str, int], dict] = {}
+    if resume:
+        for task, k in jobs:
+            r = _finished(bases[task] / "trials" / str(k), task, seed + k)
+            if r is not None:
+                results[(task, k)] = r
+    todo = [j for j in jobs if j not in results]
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), initial=len(results), desc="d2f eval", unit="trial", file=sys.stderr, leave=False)
+    log = (out / "trials.jsonl").open("a" if resume else "w", encoding="utf-8")
+
+    def done(task, k, r):
+        results[(task, k)] = r
+        log.write(json.dumps({"trial": k, **r}) + "\n")
+        log.flush()
+        if bar is not None:
+            ok = sum(v["success"] for v in results.values())
+            bar.set_postfix_str(f"{ok}/{len(results)} succeeded")
+            bar.update(1)
+            why = "" if r["success"] else f" ({r['stage']}: {str(r['reason'])[:120]})"
+            bar.write(f"[{task_spec(task).title}] trial {k + 1}/{trials} (seed {seed + k}): "
+                      f"{'success' if r['success'] else 'failure'} {r['metric']}{why}", file=sys.stderr)
+
+    try:
+        if workers == 1:
+            for task, k in todo:
+                done(task, k, run_trial(task, seed + k, bases[task] / "trials" / str(k), options))
+        elif todo:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+                futures = {pool.submit(run_trial, task, seed + k, bases[task] / "trials" / str(k), options): (task, k)
+                           for task, k in todo}
+                for f in as_completed(futures):
+                    task, k = futures[f]
+                    done(task, k, f.result())
+    finally:
+        log.close()
+        if bar is not None:
+            bar.close()
     rows = []
     for task in tasks:
         spec = task_spec(task)
-        base = out if len(tasks) == 1 else out / task
-        ok, metrics, failures, t0 = 0, [], {}, time.perf_counter()
-        metric_name = None
-        for k in range(trials):
-            try:
-                s = run_task(task, seed + k, base / "trials" / str(k), options)
-            except Exception as e:  # one trial's crash never loses the table: it is recorded and counted
-                s = {"task": task, "title": spec.title, "seed": seed + k, "success": False, "metric": None, "metric_name": None,
-                     "stage": "error", "reason": f"{type(e).__name__}: {e}",
-                     "perception": {"oracle": bool(getattr(options, "oracle", False))}}
-                write_bytes_atomic(base / "trials" / str(k) / "summary.json", json.dumps(s, indent=2).encode())
-            metric_name = s["metric_name"] or metric_name
-            ok += bool(s["success"])
-            if s["metric"] is not None:
-                metrics.append(float(s["metric"]))
-            if not s["success"]:
-                failures[s["stage"] or "?"] = failures.get(s["stage"] or "?", 0) + 1
-            if progress:
-                why = "" if s["success"] else f" ({s['stage']}: {str(s['reason'])[:120]})"
-                print(f"[{spec.title}] trial {k + 1}/{trials} (seed {seed + k}): {'success' if s['success'] else 'failure'} "
-                      f"{s['metric']}{why} — {ok}/{k + 1} so far, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-        rows.append({"task": task, "title": spec.title, "trials": trials, "successes": ok,
-                     "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": metric_name or "", "failures": failures,
-                     "oracle": bool(getattr(options, "oracle", False)), "wall_s": round(time.perf_counter() - t0, 1)})
+        recs = [results[(task, k)] for k in range(trials)]
+        metrics = [r["metric"] for r in recs if r["metric"] is not None]
+        failures: dict[str, int] = {}
+        for r in recs:
+            if not r["success"]:
+                failures[r["stage"] or "?"] = failures.get(r["stage"] or "?", 0) + 1
+        metric_name = next((r["metric_name"] for r in reversed(recs) if r["metric_name"]), "")
+        rows.append({"task": task, "title": spec.title, "trials": trials, "successes": sum(r["success"] for r in recs),
+                     "metric_mean": sum(metrics) / max(1, len(metrics)), "metric_name": metric_name, "failures": failures,
+                     "oracle": bool(getattr(options, "oracle", False))})
     oracle = bool(getattr(options, "oracle", False))
     command = f"d2f eval --task {' '.join(tasks)} --trials {trials} --seed {seed}{' --oracle' if oracle else ''} --out {out}"
     from d2f.flow.track import DEFAULT_TRACKER
@@ -68,4 +143,7 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
     table = format_table(rows, command, oracle=oracle, tracker=getattr(options, "tracker", None) or DEFAULT_TRACKER)
     write_bytes_atomic(out / "table.md", table.encode())
     write_bytes_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
+    write_bytes_atomic(out / "eval.json", json.dumps({"workers": workers, "resumed": len(jobs) - len(todo),
+                                                       "ran": len(todo), "wall_s": round(time.perf_counter() - t_start, 1)},
+                                                      indent=2).encode())
     return table
