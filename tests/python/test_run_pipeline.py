@@ -4,6 +4,7 @@ pipeline, honest failures, and the CLI."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +25,11 @@ def test_bread_in_bowl_end_to_end_succeeds_without_oracle_perception(tmp_path):
     assert per["oracle"] is False and "click" in per["click"] and "depth-region" in per["localizer"]
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["success"] is True and on_disk["metric"] < 7.5 and on_disk["perception"]["oracle"] is False
-    for name in ("video.mp4", "flow.npz", "grasps.json", "plan.npz", "rollout.mp4"):
+    for name in ("video.mp4", "flow.npz", "flow_3d.png", "grasps.json", "plan.npz", "plan.png", "rollout.mp4"):
         assert (tmp_path / name).stat().st_size > 0
+    assert {k: Path(v).name for k, v in s["artifacts"].items() if k in ("flow", "flow_health", "flow_plot", "plan", "plan_plot")} == {
+        "flow": "flow.npz", "flow_health": "flow.health.json", "flow_plot": "flow_3d.png", "plan": "plan.npz",
+        "plan_plot": "plan.png"}
     assert set(s["timings_s"]) >= {"observe", "video", "flow", "grasp", "approach", "plan", "execute", "total"}
     # the simulator's truth went to the user's click, the dreamer and the judge only
     assert set(s["provenance"]["oracle_reads"]) <= {"user", "dreamer", "judge"}

@@ -52,15 +52,19 @@ def plot_flow_3d(path: str | Path, flow: ObjectFlow, max_points: int = 200) -> N
     idx = np.linspace(0, n - 1, min(n, max_points)).astype(int)
     cmap = plt.get_cmap("viridis")
     T = flow.num_frames
+    seen = {}
     for i in idx:
         v = flow.visible[:, i]
         if v.sum() < 2:
             continue
         p = flow.points[v, i]
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=cmap(0.2 + 0.6 * float(flow.movable[i])), lw=0.6, alpha=0.7)
+        label = "moving part" if flow.movable[i] else "static"
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=cmap(0.2 + 0.6 * float(flow.movable[i])), lw=0.6, alpha=0.7,
+                label=None if label in seen else label)
+        seen[label] = True
     if flow.visible[0].any():
         p0 = flow.points[0, flow.visible[0]]
-        ax.scatter(p0[:, 0], p0[:, 1], p0[:, 2], s=2, c="k")
+        ax.scatter(p0[:, 0], p0[:, 1], p0[:, 2], s=2, c="k", label="frame 0")
     if flow.thumb is not None and np.isfinite(flow.thumb).any():
         th = flow.thumb[np.all(np.isfinite(flow.thumb), axis=1)]
         ax.plot(th[:, 0], th[:, 1], th[:, 2], color="m", lw=1.5, label="thumb")
@@ -68,6 +72,17 @@ def plot_flow_3d(path: str | Path, flow: ObjectFlow, max_points: int = 200) -> N
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_title(f"3D object flow: {T} frames, {n} points (robot frame)")
+    # equal axes: a metre is a metre along x, y and z
+    pts = flow.points[flow.visible]
+    if len(pts):
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        c, r = 0.5 * (lo + hi), 0.5 * max(float((hi - lo).max()), 1e-3)
+        ax.set_xlim(c[0] - r, c[0] + r)
+        ax.set_ylim(c[1] - r, c[1] + r)
+        ax.set_zlim(c[2] - r, c[2] + r)
+        ax.set_box_aspect((1, 1, 1))
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left")
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)

@@ -181,6 +181,10 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             S.timings_s["flow"] = round(time.perf_counter() - t, 3)
             flow.save(stage_dir / "flow.npz")
             S.artifacts["flow"] = str(out / "flow.npz")
+            from d2f.flow.viz import plot_flow_3d
+
+            plot_flow_3d(stage_dir / "flow_3d.png", flow)
+            S.artifacts["flow_plot"] = str(out / "flow_3d.png")
             health = flow.provenance["health"]
             S.provenance["flow_health"] = health
             write_json_atomic(stage_dir / "flow.health.json", health)
@@ -214,6 +218,10 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             S.flow_window = {"frames": list(gp.window), "of": int(flow.num_frames)}
             p.save(stage_dir / "plan.npz")
             S.artifacts["plan"] = str(out / "plan.npz")
+            from d2f.plan.viz import plot_plan
+
+            plot_plan(stage_dir / "plan.png", p, rm.lower, rm.upper)
+            S.artifacts["plan_plot"] = str(out / "plan.png")
             if not p.success:
                 raise _Short("plan", f"planning failed ({p.status}): {p.message}")
             p.save_controller(stage_dir / "plan.d2ftraj", lower=rm.lower, upper=rm.upper)

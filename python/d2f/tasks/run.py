@@ -112,7 +112,9 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
     import d2f
     import d2f.sim
     from d2f.flow import write_video
+    from d2f.flow.viz import plot_flow_3d
     from d2f.pipeline.summary import RunSummary
+    from d2f.plan.viz import plot_plan
     from d2f.sim.oracle import SimOracle
     from d2f.sim.robot import observe
     from d2f.tasks.dreamer import SimDreamer
@@ -149,11 +151,11 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                 S.timings_s[name] = round(time.perf_counter() - self.t, 3)
         return _S()
 
-    def artefact(name: str, write):
+    def artefact(name: str, write, key: str | None = None):
         if out is not None and opts.write_artifacts:
             path = out / name
             write(path)
-            S.artifacts[name.split(".")[0]] = str(path)
+            S.artifacts[key or name.split(".")[0]] = str(path)
 
     def warn(msg: str):
         S.warnings.append(msg)
@@ -181,10 +183,11 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         with stage("flow"):
             flow, mask, oracle_masks = _flow(obs, video, spec, oracle, opts, S, warn)
         artefact("flow.npz", flow.save)
+        artefact("flow_3d.png", lambda path: plot_flow_3d(path, flow), key="flow_plot")
         health = flow.provenance.get("health")
         if health is not None:
             S.provenance["flow_health"] = health
-            artefact("flow.health.json", lambda p: write_json_atomic(p, health))
+            artefact("flow.health.json", lambda p: write_json_atomic(p, health), key="flow_health")
             if not health["usable"] and not opts.force:
                 why = "; ".join(f"{k}: {c['reason']}" for k, c in health["checks"].items() if c["severity"] == "reject")
                 raise _Failure("flow", f"the flow is unusable ({why}); --force plans from it anyway")
@@ -262,6 +265,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                       "mean_point_error_m": float(np.nanmean(p.optimisation["mean_point_error"])),
                       "flow_frames_followed": p.metadata.get("flow_frames"), "of": int(len(points))}
         artefact("plan.npz", p.save)
+        artefact("plan.png", lambda path: plot_plan(path, p, robot.lower, robot.upper), key="plan_plot")
         if not p.success:
             raise _Failure("plan", f"planning failed ({p.status}): {p.message}")
 
