@@ -125,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="d2f", description="Dream2Flow: manipulation by following 3D object flow.",
                                      epilog="exit codes: 0 success, 1 task failed, 2 bad input, 3 internal error")
     parser.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
+    from d2f import __version__
+
+    parser.add_argument("--version", action="version", version=f"d2f {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in _COMMANDS:

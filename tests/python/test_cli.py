@@ -22,3 +22,10 @@ def test_bad_input_is_a_message(capsys):
 def test_console_script_installed():
     out = subprocess.run([sys.executable, "-m", "d2f.cli", "--help"], capture_output=True, text=True, check=True)
     assert "robot" in out.stdout
+
+
+def test_version():
+    import d2f
+
+    out = subprocess.run([sys.executable, "-m", "d2f.cli", "--version"], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == f"d2f {d2f.__version__}"
