@@ -59,7 +59,9 @@ struct GraspOptions {
 /// direction (from `camera_position` towards the grasp, or straight down), then filtered for
 /// collisions of the hand with the object cloud, with `obstacles` (M×3, may be empty) and with the
 /// table plane; best first, at most `per_view` per view.
-/// @throws std::invalid_argument on mismatched or non-finite inputs, or bad options.
+/// @throws std::invalid_argument on mismatched or non-finite inputs, points, obstacles or camera
+///   beyond kMaxCoordinate, or bad options (every hand size finite and > 0, margins finite and ≥ 0,
+///   friction_cone in (0, π/2), table_height finite).
 std::vector<GraspCandidate> grasp_candidates(const Eigen::Ref<const Points>& points, const Eigen::Ref<const Points>& normals,
                                              const Eigen::Vector3d& camera_position,
                                              const Eigen::Ref<const Points>& obstacles, const GraspOptions& options);

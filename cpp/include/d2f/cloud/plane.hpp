@@ -41,7 +41,8 @@ struct PlaneFit {
 /// @param axis (3) direction the normal must be near, any length; zero means any plane.
 /// @param max_angle largest angle between normal and ±axis [rad], in (0, π/2] when axis is non-zero
 ///        (ignored, but still checked to lie in [0, π/2], when axis is zero).
-/// @throws std::invalid_argument if N < 3, a point or the axis is not finite, distance_threshold ≤ 0,
+/// @throws std::invalid_argument if N < 3, a point fails check_points (finite, within kMaxCoordinate)
+///         or the axis is not finite, distance_threshold ≤ 0,
 ///         max_iterations < 1, or max_angle lies outside its range.
 /// @return the fit; no plane found (fewer than 3 inliers, or none within max_angle) is an expected
 ///         outcome, returned as a PlaneFit with empty inliers, zero normal, offset and rms.
