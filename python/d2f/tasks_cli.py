@@ -66,6 +66,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--workers", type=count(1, 256), default=1,
                    help="trials run in this many processes at once (the table is the same for any number)")
     e.add_argument("--resume", action="store_true", help="do not run again the trials whose summary.json is complete")
+    e.add_argument("--backend", choices=["process", "ray"], default="process",
+                   help="where the --workers run: a local process pool, or Ray (pip install 'd2f[ray]')")
     add_ablation_arguments(e.add_argument_group("Push-T (--task push_t)"), trials=False)
     e.set_defaults(func=evaluate)
 
@@ -173,7 +175,7 @@ def evaluate(args) -> int:
     opts = _options(args)
     opts.write_artifacts = bool(args.artifacts)
     table = evaluate_tasks(args.task, args.trials, args.seed, args.out, opts, progress=not args.quiet,
-                           workers=args.workers, resume=args.resume)
+                           workers=args.workers, resume=args.resume, backend=args.backend)
     print(table)
     return 0
 

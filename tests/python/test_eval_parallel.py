@@ -37,3 +37,20 @@ def test_two_workers_give_the_table_of_one_and_resume_skips_what_is_done(tmp_pat
 def test_workers_must_be_positive(tmp_path):
     with pytest.raises(ValueError, match="workers"):
         evaluate_tasks("bread_in_bowl", 1, 0, tmp_path, SMALL, progress=False, workers=0)
+
+
+def test_the_ray_backend_gives_the_same_table(tmp_path):
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        pytest.skip("Ray is not installed (the optional extra d2f[ray]): --backend ray not checked")
+    local, rayed = tmp_path / "local", tmp_path / "ray"
+    evaluate_tasks("bread_in_bowl", 2, 40, local, SMALL, progress=False, workers=1)
+    evaluate_tasks("bread_in_bowl", 2, 40, rayed, SMALL, progress=False, workers=2, backend="ray")
+    assert json.loads((local / "table.json").read_text()) == json.loads((rayed / "table.json").read_text())
+    assert json.loads((rayed / "eval.json").read_text())["backend"] == "ray"
+
+
+def test_an_unknown_backend_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="backend"):
+        evaluate_tasks("bread_in_bowl", 1, 0, tmp_path, SMALL, progress=False, backend="dask")

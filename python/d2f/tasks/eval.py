@@ -62,17 +62,27 @@ def _finished(trial_dir: Path, task: str, seed: int) -> dict | None:
 
 
 def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | None = None, progress: bool = True,
-                   workers: int = 1, resume: bool = False) -> str:
+                   workers: int = 1, resume: bool = False, backend: str = "process") -> str:
     """Runs ``trials`` trials of each task (trial k: seed ``seed + k``), writes ``out/<task>/trials/<k>/
     summary.json`` (``out/trials/<k>`` for a single task), streams one line per finished trial to
     ``out/trials.jsonl``, and writes ``out/table.md`` and ``out/table.json``; returns the table.
 
     ``workers`` > 1: the trials run in a pool of that many processes (spawned, each trial seeded as in
     one process: the table is the same for any number of workers; the order of ``trials.jsonl`` is the
-    order trials finish in). ``resume``: trials whose summary.json is complete are not run again.
-    The wall time and the number of workers go to ``out/eval.json``, not into the table."""
+    order trials finish in). ``backend``: ``"process"`` (a local process pool) or ``"ray"`` (Ray tasks,
+    the optional extra ``d2f[ray]``: ``ray.init(num_cpus=workers, include_dashboard=False)`` unless
+    Ray is already initialised, e.g. on a cluster; the same trial function). ``resume``: trials whose
+    summary.json is complete are not run again. The wall time, the backend and the number of workers go
+    to ``out/eval.json``, not into the table."""
     if workers < 1:
         raise ValueError(f"expected workers >= 1, got {workers}")
+    if backend not in ("process", "ray"):
+        raise ValueError(f"expected backend 'process' or 'ray', got {backend!r}")
+    if backend == "ray":
+        try:
+            import ray
+        except ImportError:
+            raise ValueError("--backend ray needs Ray: pip install 'd2f[ray]'") from None
     out = Path(out)
     tasks = [tasks] if isinstance(tasks, str) else list(tasks)
     bases = {task: (out if len(tasks) == 1 else out / task) for task in tasks}
@@ -106,7 +116,23 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
                       f"{'success' if r['success'] else 'failure'} {r['metric']}{why}", file=sys.stderr)
 
     try:
-        if workers == 1:
+        if backend == "ray" and todo:
+            started = not ray.is_initialized()
+            if started:
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            try:
+                remote = ray.remote(num_cpus=1)(run_trial)
+                refs = {remote.remote(task, seed + k, str(bases[task] / "trials" / str(k)), options): (task, k)
+                        for task, k in todo}
+                pending = list(refs)
+                while pending:
+                    ready, pending = ray.wait(pending, num_returns=1)
+                    task, k = refs[ready[0]]
+                    done(task, k, ray.get(ready[0]))
+            finally:
+                if started:
+                    ray.shutdown()
+        elif workers == 1:
             for task, k in todo:
                 done(task, k, run_trial(task, seed + k, bases[task] / "trials" / str(k), options))
         elif todo:
@@ -143,7 +169,7 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
     table = format_table(rows, command, oracle=oracle, tracker=getattr(options, "tracker", None) or DEFAULT_TRACKER)
     write_bytes_atomic(out / "table.md", table.encode())
     write_bytes_atomic(out / "table.json", json.dumps(rows, indent=2).encode())
-    write_bytes_atomic(out / "eval.json", json.dumps({"workers": workers, "resumed": len(jobs) - len(todo),
+    write_bytes_atomic(out / "eval.json", json.dumps({"backend": backend, "workers": workers, "resumed": len(jobs) - len(todo),
                                                        "ran": len(todo), "wall_s": round(time.perf_counter() - t_start, 1)},
                                                       indent=2).encode())
     return table
