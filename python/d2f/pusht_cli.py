@@ -297,11 +297,15 @@ def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation:
     return 0
 
 
+ROLLOUT_FPS = 30.0  # Push-T rollout.mp4: the physics' 240 Hz rendered every 8 steps
+
+
 def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int, max_pushes: int, observation: str,
             flow: str, checkpoint_dir=None, out, quiet: bool = False, video: str | None = None, oracle: bool = False) -> int:
     """One Push-T trial from scene seed ``initial_state`` (``d2f run --task push_t``): writes video.mp4 (the
     dream, or the given ``video`` file's frames; with the dreamed flow), flow.npz, rollout.mp4 (the front
-    camera before and after every push) and summary.json into ``out``; prints a one-line verdict.
+    camera through every push at 30 Hz, the pusher in view) and summary.json into ``out``; prints a
+    one-line verdict.
     ``oracle``: the named upper bound (`d2f.pusht.eval`); summary.json says which in ``perception``.
     Returns 0 on success, 1 on failure."""
     import time
@@ -337,17 +341,21 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
                                          oracle=oracle)
         write_video(out / "video.mp4", clip.frames, clip.fps)
         flow_data.save(out / "flow.npz")
-    frames = []
+    from d2f.flow.inputs import VideoWriter
 
-    def record(world, step):
-        frames.append(world.render(world.camera("front")).rgb.copy())
-        if step is not None:
-            say(f"[push_t seed {initial_state}] push {len(frames) - 1}: cost {100 * step['cost']:.2f} cm, "
+    pushes_done = [0]
+    # the front camera through every push at 30 Hz, the pusher in view, streamed to the file
+    with VideoWriter(out / "rollout.mp4", ROLLOUT_FPS) as rollout:
+        def record(world, step):
+            if step is None:
+                rollout.write(world.render(world.camera("front")).rgb)
+                return
+            pushes_done[0] += 1
+            say(f"[push_t seed {initial_state}] push {pushes_done[0]}: cost {100 * step['cost']:.2f} cm, "
                 f"t* {step['t_star']} -> subgoal {step['subgoal']}")
 
-    res = run_episode(model, initial_state, planner_seed, r=r, max_pushes=max_pushes, observation=observation,
-                      flow=flow, dreamed=flow_data, on_push=record, oracle=oracle)
-    write_video(out / "rollout.mp4", np.stack(frames), 2.0)
+        res = run_episode(model, initial_state, planner_seed, r=r, max_pushes=max_pushes, observation=observation,
+                          flow=flow, dreamed=flow_data, on_push=record, on_frame=rollout.write, oracle=oracle)
     summary = {"task": "push_t", "command": _command(), "video": video or "sim dream", "dynamics": dynamics,
                "initial_state": initial_state,
                "planner_seed": planner_seed, "r": r, "max_pushes": max_pushes, **{k: v for k, v in res.items() if k != "seed"},

@@ -118,6 +118,11 @@ def test_run_task_push_t_writes_its_artefacts(tmp_path, capsys):
     assert 0 <= s["steps"][0]["t_star"] <= s["steps"][0]["subgoal"] < s["flow_frames"] == 81
     for name in ("video.mp4", "flow.npz", "rollout.mp4"):
         assert (tmp_path / name).stat().st_size > 0
+    # the rollout shows every push at the camera's 30 Hz, not one still per push
+    from d2f.flow.inputs import read_video
+
+    rollout, fps = read_video(tmp_path / "rollout.mp4")
+    assert fps == 30.0 and len(rollout) > 10 * s["pushes"] + 1
     assert main(["run", "--task", "push_t", "--dynamics", "pose", "heuristic", "--out", str(tmp_path)]) == 2
     assert "one --dynamics" in capsys.readouterr().err
     # the same task from a video file (here the dream as mp4): rigid-mode lifting, no depth video

@@ -142,26 +142,79 @@ def _check_frames(a: np.ndarray, what: str) -> np.ndarray:
 
 def write_video(path: str | Path, frames: np.ndarray, fps: float = 10.0) -> None:
     """T×H×W×3 uint8 RGB → an H.264 (or MPEG-4) file, written atomically."""
+    frames = _check_frames(frames, "frames")
+    with VideoWriter(path, fps) as w:
+        for f in frames:
+            w.write(f)
+
+
+class VideoWriter:
+    """Frames to an H.264 (or MPEG-4) file one at a time, in constant memory, written atomically (the
+    file appears complete on success, nothing on error): ``with VideoWriter(path, fps) as w:
+    w.write(rgb)``. Every frame H×W×3 uint8 RGB of the first frame's size (odd sizes lose their last
+    row/column, as the codec needs); ValueError otherwise, or when no frame was written."""
+
+    def __init__(self, path: str | Path, fps: float = 10.0):
+        if not np.isfinite(fps) or fps <= 0:
+            raise ValueError(f"expected fps > 0, got {fps}")
+        self.path, self.fps = Path(path), float(fps)
+        self.count = 0
+        self._box = self._stream = None
+
+    def __enter__(self) -> "VideoWriter":
+        import contextlib
+
+        from d2f._atomic import atomic_path
+
+        self._stack = contextlib.ExitStack()
+        self._tmp = self._stack.enter_context(atomic_path(self.path))
+        return self
+
+    def write(self, frame: np.ndarray) -> None:
+        import av
+
+        f = np.asarray(frame)
+        if f.ndim != 3 or f.shape[2] != 3 or f.dtype != np.uint8:
+            raise ValueError(f"expected a frame H×W×3 uint8 RGB, got shape {f.shape} and dtype {f.dtype}")
+        if self._box is None:
+            self._box = av.open(str(self._tmp), mode="w", format="mp4")
+            try:
+                self._stream = self._box.add_stream("libx264", rate=int(round(self.fps)))
+            except Exception:  # noqa: BLE001 - codec availability differs between builds
+                self._stream = self._box.add_stream("mpeg4", rate=int(round(self.fps)))
+            h, w = f.shape[:2]
+            self._stream.width, self._stream.height = w - w % 2, h - h % 2
+            self._stream.pix_fmt = "yuv420p"
+            self._size = f.shape[:2]
+        elif f.shape[:2] != self._size:
+            raise ValueError(f"expected every frame {self._size[0]}x{self._size[1]} like the first, got {f.shape[0]}x{f.shape[1]}")
+        vf = _av_frame(f[: self._stream.height, : self._stream.width])
+        for packet in self._stream.encode(vf):
+            self._box.mux(packet)
+        self.count += 1
+
+    def __exit__(self, et, ev, tb):
+        try:
+            if self._box is not None:
+                try:
+                    if et is None:
+                        for packet in self._stream.encode():
+                            self._box.mux(packet)
+                finally:
+                    self._box.close()
+            if et is None and self.count == 0:
+                raise ValueError(f"no frame was written to {self.path}")
+        except BaseException as e:
+            if not self._stack.__exit__(type(e), e, e.__traceback__):
+                raise
+            return False
+        return self._stack.__exit__(et, ev, tb)
+
+
+def _av_frame(f: np.ndarray):
     import av
 
-    from d2f._atomic import atomic_path
-
-    frames = _check_frames(frames, "frames")
-    h, w = frames.shape[1:3]
-    with atomic_path(path) as tmp:
-        with av.open(str(tmp), mode="w", format="mp4") as box:
-            try:
-                stream = box.add_stream("libx264", rate=int(round(fps)))
-            except Exception:  # noqa: BLE001 - codec availability differs between builds
-                stream = box.add_stream("mpeg4", rate=int(round(fps)))
-            stream.width, stream.height = w - w % 2, h - h % 2
-            stream.pix_fmt = "yuv420p"
-            for f in frames:
-                vf = av.VideoFrame.from_ndarray(np.ascontiguousarray(f[: stream.height, : stream.width]), format="rgb24")
-                for packet in stream.encode(vf):
-                    box.mux(packet)
-            for packet in stream.encode():
-                box.mux(packet)
+    return av.VideoFrame.from_ndarray(np.ascontiguousarray(f), format="rgb24")
 
 
 # --- assembling and checking ------------------------------------------------------------------------

@@ -102,13 +102,15 @@ def _perception_record(perception, observation: str, flow: str, dreamed) -> dict
 
 def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="push_t", r: int = 100,
                 max_pushes: int = 30, lookahead: int = LOOKAHEAD, frames: int = 60,
-                observation: str = "rendered", flow: str = "dreamed", dreamed=None, on_push=None,
+                observation: str = "rendered", flow: str = "dreamed", dreamed=None, on_push=None, on_frame=None,
                 oracle: bool = False) -> dict:
     """One Push-T trial (see the module doc for the modes). ``dreamed``: the `d2f.flow.ObjectFlow` of
     this initial state when already extracted (`d2f.pusht.dream.dreamed_flow`, with the same
     ``oracle``); ``frames`` is the scripted flow's length; ``on_push(world, record)``, if given, is
     called before the first push (record None) and after each push with that push's record (it may
-    render the world's cameras). ``oracle``: the named upper bound (see the module doc).
+    render the world's cameras); ``on_frame(rgb)``, if given, gets the front camera's frames while each
+    push runs (30 Hz; the tracked observation's own frames in that mode). ``oracle``: the named upper
+    bound (see the module doc).
 
     Returns the judge's outcome (success, position and angle error) with ``stop`` (why the loop
     ended), ``estimate`` (the planner's last pose estimate and its errors), ``perception`` and
@@ -189,10 +191,17 @@ def run_episode(model: DynamicsModel, initial_state: int, seed: int, *, scene="p
         plan_s += time.perf_counter() - t
         if tracker is not None:
             tr = tracker.push(step.push, xyz)
+            if on_frame is not None:
+                for f in tracker.last_frames[1:]:
+                    on_frame(f)
             xyz, lost = tr.xyz, lost + (not tr.ok)
             estimate = fit_pose2d(body, xyz)
         else:
-            step.push.execute(world)
+            if on_frame is not None:  # the front camera while the pusher moves, at 30 Hz
+                cam = world.camera("front")
+                step.push.execute(world, on_step=lambda: on_frame(world.render(cam).rgb.copy()))
+            else:
+                step.push.execute(world)
             try:
                 T = pose_now()
             except ValueError as e:  # the T out of the cameras' sight (off the board): nothing to plan on

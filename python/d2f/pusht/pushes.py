@@ -39,9 +39,13 @@ class Push:
             raise ValueError(f"expected 5 finite push values (c_x, c_y, dir_x, dir_y, distance), got {a}")
         return cls(*(float(v) for v in a))
 
-    def execute(self, world):
-        """Runs it with ``world.push``; returns the `PushResult`."""
-        return world.push(c_x=self.c_x, c_y=self.c_y, dir_x=self.dir_x, dir_y=self.dir_y, distance=self.distance)
+    def execute(self, world, on_step=None, every: int = 8):
+        """Runs it with ``world.push``; returns the `PushResult`. ``on_step()``, if given, is called
+        every ``every`` physics steps while the pusher moves (8: 30 Hz of the 240 Hz physics)."""
+        if on_step is None:
+            return world.push(c_x=self.c_x, c_y=self.c_y, dir_x=self.dir_x, dir_y=self.dir_y, distance=self.distance)
+        return world.push(c_x=self.c_x, c_y=self.c_y, dir_x=self.dir_x, dir_y=self.dir_y, distance=self.distance,
+                          on_step=on_step, every=int(every))
 
 
 def _pushes(pushes) -> np.ndarray:

@@ -93,6 +93,7 @@ class PushTracker:
         world.push(c_x=push.c_x, c_y=push.c_y, dir_x=push.dir_x, dir_y=push.dir_y, distance=push.distance,
                    on_step=lambda: frames.append(world.render(cam).rgb.copy()), every=self.every)
         after = world.render(cam)
+        self.last_frames = frames  # what the camera saw during the push (at 240 / every Hz)
         idx = np.nonzero(seen)[0]
         if len(idx) < self.min_points:
             return TrackResult(xyz, np.zeros(3), len(idx), 0, 0, False)
