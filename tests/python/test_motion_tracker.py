@@ -126,6 +126,13 @@ def test_mask_gives_the_support_points():
         tr.track(frames, np.array([[120.0, 120.0]]), mask=np.ones((10, 10), bool))
 
 
+def test_no_query_to_follow():
+    frames, _ = _video(lambda t: _render((150, 120), 0.0), 3)
+    for q in (np.zeros((0, 2)), np.array([[-5.0, 3.0], [np.inf, 1.0]])):
+        tracks, vis = MotionTracker().track(frames, q)
+        assert tracks.shape == (3, len(q), 2) and not vis.any() and np.isnan(tracks).all()
+
+
 def test_queries_outside_the_image_never_start():
     frames, _ = _video(lambda t: _render((150, 120), 0.0), 4)
     tracks, vis = MotionTracker().track(frames, np.array([[150.0, 120.0], [-5.0, 10.0], [np.nan, 3.0]]))

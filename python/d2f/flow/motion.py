@@ -248,6 +248,10 @@ class MotionTracker:
             if mask.shape != (H, W):
                 raise ValueError(f"expected the object mask of the frames' size {H}x{W}, got {mask.shape}")
         ok0 = np.all(np.isfinite(q), axis=1) & (q[:, 0] >= 0) & (q[:, 0] <= W - 1) & (q[:, 1] >= 0) & (q[:, 1] <= H - 1)
+        if not ok0.any():  # nothing to follow: every query invalid throughout
+            self.diagnostics = {"camera_homographies": np.tile(np.eye(3), (T, 1, 1)), "appearance_change": np.zeros(T),
+                                "num_support": 0, "counts": {}, "time_s": 0.0}
+            return np.full((T, n, 2), np.nan), np.zeros((T, n), bool)
         t_start = time.perf_counter()
         self._turn = 0  # the re-acquisition's turn order restarts: the same video tracks the same
         sup = self._support_points(q, ok0, mask, H, W)
