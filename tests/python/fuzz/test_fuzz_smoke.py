@@ -2,9 +2,8 @@
 `targets.py` for a few seconds (about 40 s in all), in worker subprocesses, with a fixed seed.
 
 A target passes when no input broke the invariant (a signal, a hang, NaN with OK, a refused input
-accepted, another exception type). A target whose only violations reproduce a C++-side fix of issue
-14 still pending (`targets.KNOWN`, decided per case) is an xfail with reason "issue 14 C++ fix
-pending"; any other violation fails. The long run is ``make fuzz`` (run_fuzz.py, >= 10^5 inputs)."""
+accepted, another exception type); any violation fails, also one that reproduces a C++-side item of
+issue 14 (`targets.KNOWN` labels it in the message: those fixes have landed). The long run is ``make fuzz`` (run_fuzz.py, >= 10^5 inputs)."""
 
 from __future__ import annotations
 
@@ -42,11 +41,8 @@ def test_fuzz_target_keeps_the_invariant(report, name):
     row = report["targets"][name]
     assert row["inputs"] >= 10, f"{name} ran only {row['inputs']} inputs:\n{report['table']}"
     mine = [v for v in report["violations"] if v["target"] == name]
-    unexplained = [v for v in mine if not v.get("known")]
-    assert not unexplained, "\n".join(f"{v['kind']}: {v['detail']} — case {v.get('case')}" for v in unexplained[:5])
-    if mine:
-        labels = sorted({v["known"] for v in mine})
-        pytest.xfail("issue 14 C++ fix pending: " + "; ".join(f"{k} ({KNOWN[k]})" for k in labels))
+    assert not mine, "\n".join(f"{v['kind']}: {v['detail']} — case {v.get('case')}"
+                                + (f" [issue 14: {KNOWN[v['known']]}]" if v.get("known") else "") for v in mine[:5])
 
 
 def test_every_target_ran(report):

@@ -1,9 +1,7 @@
 """The C++-side reproducers of issue 14, each in a fresh interpreter (a crash or a hang must not take
 pytest down): every one must end in ValueError / d2f.Error or a correct, finite result.
 
-The C++ half of issue 14 is being fixed beside this Python half; a reproducer that still fails is an
-xfail with reason "issue 14 C++ fix pending" (and only these: nothing Python-side is excused), to be
-made a plain test once the C++ fix lands."""
+The C++ half of issue 14 has landed: a reproducer that fails again is a plain failure."""
 
 from __future__ import annotations
 
@@ -191,8 +189,8 @@ def test_cpp_reproducer(name):
         r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=60,
                            env={**os.environ, "OMP_NUM_THREADS": "1"})
     except subprocess.TimeoutExpired:
-        pytest.xfail(f"issue 14 C++ fix pending: {name} hangs (> 60 s)")
+        pytest.fail(f"{name} hangs (> 60 s)")
     if r.returncode != 0:
         lines = r.stderr.strip().splitlines() or [f"exit status {r.returncode}"]
         why = next((ln for ln in lines if ln.startswith(("VIOLATED", "FOREIGN"))), lines[-1])[:300]
-        pytest.xfail(f"issue 14 C++ fix pending: {name}: exit {r.returncode}: {why}")
+        pytest.fail(f"{name}: exit {r.returncode}: {why}")
