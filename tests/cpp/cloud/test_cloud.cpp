@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "cloud/cloud_support.hpp"
+
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
@@ -19,6 +21,7 @@ namespace d2f {
 namespace {
 
 using cloud::Points;
+using test::box_surface;
 
 Points random_cube(int n, double side, unsigned seed) {
   std::mt19937 rng(seed);
@@ -252,18 +255,6 @@ TEST(Plane, RejectsBadInput) {
   EXPECT_EQ(message_of([&] { cloud::fit_plane(s.points, 0.005, 10, 0, z, 2.0); }),
             "max_angle must lie in [0, pi/2] [rad], got 2");
   EXPECT_THROW(cloud::fit_plane(s.points, 0.005, 10, 0, z, -0.1), std::invalid_argument);
-}
-
-// Points on the visible faces (top, and the face towards the camera at -x) of a box on a table (z = 0).
-Points box_surface(double sx, double sy, double sz, Eigen::Vector3d center, double step = 0.004) {
-  std::vector<Eigen::Vector3d> pts;
-  for (double x = -sx / 2; x <= sx / 2 + 1e-9; x += step)
-    for (double y = -sy / 2; y <= sy / 2 + 1e-9; y += step) pts.emplace_back(center + Eigen::Vector3d(x, y, sz));
-  for (double y = -sy / 2; y <= sy / 2 + 1e-9; y += step)
-    for (double z = step; z < sz; z += step) pts.emplace_back(center + Eigen::Vector3d(-sx / 2, y, z));
-  Points p(pts.size(), 3);
-  for (size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i].transpose();
-  return p;
 }
 
 TEST(Grasp, BoxOnATableGetsCollisionFreeGraspsAcrossItsNarrowSide) {

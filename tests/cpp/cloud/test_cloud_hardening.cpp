@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include "cloud/cloud_support.hpp"
+#include "expect_refused.hpp"
+
 #include <cmath>
 #include <limits>
 #include <random>
@@ -17,18 +20,7 @@ namespace d2f {
 namespace {
 
 using cloud::Points;
-
-#define EXPECT_REFUSED(stmt, needle)                                                   \
-  do {                                                                                 \
-    try {                                                                              \
-      stmt;                                                                            \
-      ADD_FAILURE() << "no exception from: " #stmt;                                    \
-    } catch (const std::invalid_argument& e) {                                         \
-      const std::string what = e.what();                                               \
-      EXPECT_NE(what.find(needle), std::string::npos) << what;                         \
-      EXPECT_EQ(what.find('\n'), std::string::npos) << what;                           \
-    }                                                                                  \
-  } while (false)
+using test::box_surface;
 
 Points cube(int n, unsigned seed) {
   std::mt19937 rng(seed);
@@ -89,17 +81,6 @@ TEST(CloudHardening, VoxelDownsampleKeepsPointsTwoToThe21VoxelsApart) {
   // A voxel so small that indices overflow int64 is refused, not cast (undefined behaviour).
   EXPECT_REFUSED(cloud::voxel_downsample(cube(10, 4), 1e-300, 0), "too small");
   EXPECT_EQ(cloud::voxel_downsample(cube(10, 4), 1e-12, 0).size(), 10u);
-}
-
-Points box_surface(double sx, double sy, double sz, const Eigen::Vector3d& center, double step = 0.004) {
-  std::vector<Eigen::Vector3d> pts;
-  for (double x = -sx / 2; x <= sx / 2 + 1e-9; x += step)
-    for (double y = -sy / 2; y <= sy / 2 + 1e-9; y += step) pts.emplace_back(center + Eigen::Vector3d(x, y, sz));
-  for (double y = -sy / 2; y <= sy / 2 + 1e-9; y += step)
-    for (double z = step; z < sz; z += step) pts.emplace_back(center + Eigen::Vector3d(-sx / 2, y, z));
-  Points p(pts.size(), 3);
-  for (size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i].transpose();
-  return p;
 }
 
 TEST(CloudHardening, HandSizesMustBePositiveAndFinite) {

@@ -2,6 +2,8 @@
 // NaN-producing chain now throws std::invalid_argument with a one-line message naming the problem.
 #include <gtest/gtest.h>
 
+#include "expect_refused.hpp"
+
 #include <d2f/spline/joint_trajectory.hpp>
 
 #include <cmath>
@@ -27,19 +29,6 @@ std::string links(std::initializer_list<const char*> names) {
   for (const char* n : names) out += std::string("<link name=\"") + n + "\"/>";
   return out;
 }
-
-// Expects `stmt` to throw std::invalid_argument with a one-line message containing `needle`.
-#define EXPECT_REFUSED(stmt, needle)                                                   \
-  do {                                                                                 \
-    try {                                                                              \
-      stmt;                                                                            \
-      ADD_FAILURE() << "no exception from: " #stmt;                                    \
-    } catch (const std::invalid_argument& e) {                                         \
-      const std::string what = e.what();                                               \
-      EXPECT_NE(what.find(needle), std::string::npos) << what;                         \
-      EXPECT_EQ(what.find('\n'), std::string::npos) << what;                           \
-    }                                                                                  \
-  } while (false)
 
 TEST(UrdfHardening, AValidTwoJointChainLoads) {
   const std::string xml = robot(links({"r", "a", "b"}) + joint("j1", "r", "a") + joint("j2", "a", "b"));

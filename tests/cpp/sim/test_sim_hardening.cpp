@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "expect_refused.hpp"
+
 #include <cmath>
 #include <random>
 #include <string>
@@ -14,18 +16,6 @@
 
 namespace d2f::sim {
 namespace {
-
-#define EXPECT_REFUSED(stmt, needle)                                                   \
-  do {                                                                                 \
-    try {                                                                              \
-      stmt;                                                                            \
-      ADD_FAILURE() << "no exception from: " #stmt;                                    \
-    } catch (const std::invalid_argument& e) {                                         \
-      const std::string what = e.what();                                               \
-      EXPECT_NE(what.find(needle), std::string::npos) << what;                         \
-      EXPECT_EQ(what.find('\n'), std::string::npos) << what;                           \
-    }                                                                                  \
-  } while (false)
 
 std::string scene_with(const std::string& box_size, const std::string& mass = "0.1") {
   return "name: s\nbodies:\n  - name: table\n    static: true\n    shapes: [{type: box, size: [1, 1, 0.05]}]\n"
