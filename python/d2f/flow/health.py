@@ -41,6 +41,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from d2f.flow.motion import LAB_WEIGHTS, point_patches, to_lab
+
 __all__ = ["HealthCheck", "HealthReport", "assess", "tracker_evidence", "THRESHOLDS"]
 
 # value thresholds (warn, reject); see the module doc for each value's meaning
@@ -58,7 +60,6 @@ THRESHOLDS = {
     "motion_px": (1.0, 1.0),               # the largest mean motion of a track [px/frame] (below: reject)
 }
 MIN_POINTS = 6
-LAB_WEIGHTS = np.array([0.5, 1.0, 1.0], np.float32)  # the colour test's weights on ΔL*, Δa*, Δb*
 HALLUCINATION_PERSIST = 4  # frames
 
 
@@ -228,10 +229,6 @@ def _camera_from_homographies(Hc: np.ndarray, mask0: np.ndarray, H: int, W: int)
                        "the background moves: the camera is not still" if sev != "ok" else "the background stands still")
 
 
-def _lab(img):
-    return cv2.cvtColor(img, cv2.COLOR_RGB2LAB).astype(np.float32) * np.array([100 / 255, 1, 1], np.float32) - [0, 128, 128]
-
-
 def _window_change(change, T: int) -> np.ndarray | None:
     """Per frame, the appearance change summed over the last 3 frames (a swap that takes a few)."""
     if change is None:
@@ -252,18 +249,11 @@ def _morphing(small, tr, visible, size, deformable, change=None) -> HealthCheck:
     # the body tests fit what is left of the object, not a handful of survivors (too few points is
     # the survival check's verdict): at least 6 points and 5 % of those queried
     min_fit = max(MIN_POINTS, int(np.ceil(0.05 * n)))
-    h, w = small.shape[1:3]
-
-    off = np.arange(-2, 3)
 
     def lab_at(img, uv):
         # mean CIELAB colour of the 5×5 patch at each point (what a 5×5 blur then a lookup gave,
         # computed only where the points are)
-        c = np.round(np.nan_to_num(uv)).astype(np.int64)
-        ys = np.clip(c[:, 1, None] + off[None], 0, h - 1)
-        xs = np.clip(c[:, 0, None] + off[None], 0, w - 1)
-        patch = np.ascontiguousarray(img[ys[:, :, None], xs[:, None, :]].reshape(-1, 25, 3))
-        return _lab(patch).mean(axis=1)
+        return to_lab(np.ascontiguousarray(point_patches(img, uv, 2).reshape(-1, 25, 3))).mean(axis=1)
 
     c0 = lab_at(small[0], tr[0])
     for t in range(1, T):

@@ -61,6 +61,22 @@ __all__ = ["MotionTracker"]
 LAB_WEIGHTS = np.array([0.5, 1.0, 1.0], np.float32)  # the colour test's weights on ΔL*, Δa*, Δb*
 
 
+def point_patches(img: np.ndarray, pts: np.ndarray, r: int) -> np.ndarray:
+    """(m, 2r+1, 2r+1[, c]) patches of ``img`` centred on the pixels nearest ``pts`` (m×2) (x, y),
+    edges clamped (NaN points read pixel 0)."""
+    h, w = img.shape[:2]
+    off = np.arange(-r, r + 1)
+    c = np.round(np.nan_to_num(pts)).astype(np.int64)
+    ys = np.clip(c[:, 1, None] + off[None], 0, h - 1)
+    xs = np.clip(c[:, 0, None] + off[None], 0, w - 1)
+    return img[ys[:, :, None], xs[:, None, :]]
+
+
+def to_lab(rgb: np.ndarray) -> np.ndarray:
+    """uint8 RGB (any leading shape, last axis 3) → float32 CIELAB (L* 0–100, a*, b* centred on 0)."""
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).astype(np.float32) * np.array([100 / 255, 1, 1], np.float32) - [0, 128, 128]
+
+
 def _masked_median(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Per row, the median over axis 1 of ``d`` (N, K, c) where ``valid`` (N, K): NaN where none."""
     x = np.where(valid[..., None], d, np.inf)
@@ -179,13 +195,7 @@ class MotionTracker:
 
     def _patches(self, img: np.ndarray, pts_w: np.ndarray) -> np.ndarray:
         """(m, P, P) float32 patches of ``img`` around ``pts_w`` [working px] (edges clamped)."""
-        h, w = img.shape
-        r = self.patch // 2
-        off = np.arange(-r, r + 1)
-        c = np.round(pts_w).astype(np.int64)
-        ys = np.clip(c[:, 1, None] + off[None], 0, h - 1)
-        xs = np.clip(c[:, 0, None] + off[None], 0, w - 1)
-        return img[ys[:, :, None], xs[:, None, :]].astype(np.float32)
+        return point_patches(img, pts_w, self.patch // 2).astype(np.float32)
 
     @staticmethod
     def _ncc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -290,16 +300,11 @@ class MotionTracker:
         def colour(rgb, pts_w):
             # mean CIELAB colour of a 5×5 working-px patch per point (the point's own colour)
             small = rgb if size == (W, H) else cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-            c = np.round(pts_w).astype(np.int64)
-            off = np.arange(-2, 3)
-            ys = np.clip(c[:, 1, None] + off[None], 0, size[1] - 1)
-            xs = np.clip(c[:, 0, None] + off[None], 0, size[0] - 1)
-            patch = np.ascontiguousarray(small[ys[:, :, None], xs[:, None, :]].reshape(-1, 25, 3))
-            lab = cv2.cvtColor(patch, cv2.COLOR_RGB2LAB).astype(np.float32)
+            patch = np.ascontiguousarray(point_patches(small, pts_w, 2).reshape(-1, 25, 3))
             ycc = cv2.cvtColor(patch, cv2.COLOR_RGB2YCrCb)
             # skin: Chai & Ngan's YCrCb rule (Cr 133–173, Cb 77–127) on most of the patch
             skin = ((ycc[..., 1] >= 133) & (ycc[..., 1] <= 173) & (ycc[..., 2] >= 77) & (ycc[..., 2] <= 127)).mean(axis=1)
-            return (lab * np.array([100 / 255, 1, 1], np.float32)).mean(axis=1), skin
+            return to_lab(patch).mean(axis=1), skin
 
         prev = gray(frames[0])
         ref = self._patches(prev, P * scale)                                   # last seen patch per point
