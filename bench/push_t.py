@@ -49,7 +49,7 @@ def main() -> int:
     from d2f.pusht.dream import dreamed_flow
     from d2f.pusht.observe import estimate_pose, t_points
     from d2f.pusht.planner import plan_push
-    from d2f.pusht_cli import load_model
+    from d2f.pusht.dynamics import load_model
 
     shape = TShape.from_scene("push_t")
     world = d2f.sim.World.from_scene("push_t", args.state)

@@ -17,7 +17,7 @@ from d2f.pusht.dynamics import HeuristicModel
 from d2f.pusht.eval import run_episode
 from d2f.pusht.observe import estimate_pose, t_points
 from d2f.pusht.planner import plan_push
-from d2f.pusht_cli import load_model
+from d2f.pusht.dynamics import load_model
 
 STATE = 1
 world = d2f.sim.World.from_scene("push_t", seed=STATE)

@@ -300,13 +300,13 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(cli_dir, case, args,
 @pytest.fixture
 def fake_command(monkeypatch):
     """``d2f robot`` made to raise what the test wants (in process)."""
-    import d2f.robots_cli
+    import d2f.cli.robots
 
     def use(exc):
         def run(args):
             raise exc
 
-        monkeypatch.setattr(d2f.robots_cli, "run", run)
+        monkeypatch.setattr(d2f.cli.robots, "run", run)
 
     return use
 
@@ -375,22 +375,22 @@ def test_with_approach_starts_at_q0_and_keeps_the_plan(panda, tmp_path):
 
 def test_eval_push_t_uses_the_seed(monkeypatch, tmp_path):
     """`d2f eval --task push_t --seed S` was ignored; now the planner seeds start at S."""
+    import d2f.pusht.dynamics as pd
     import d2f.pusht.eval as pe
-    import d2f.pusht_cli as pc
     from d2f.cli import main
 
     seen = {}
-    monkeypatch.setattr(pc, "run_ablation", lambda *a, **k: seen.update(k) or 0)
+    monkeypatch.setattr(pe, "run_ablation", lambda *a, **k: seen.update(k) or "table")
     assert main(["eval", "--task", "push_t", "--seed", "5", "--trials", "1", "--out", str(tmp_path / "o")]) == 0
     assert seen["seed"] == 5
     monkeypatch.undo()
     calls = []
-    monkeypatch.setattr(pc, "load_model", lambda name, d=None: object())
+    monkeypatch.setattr(pd, "load_model", lambda name, d=None: object())
     monkeypatch.setattr(pe, "ablation_table", lambda results: "table")
     monkeypatch.setattr(pe, "run_episode", lambda model, state, seed, **k: calls.append((state, seed)) or {
         "success": True, "pushes": 1, "position_error": 0.0, "angle_error": 0.0, "stop": "test"})
-    pc.run_ablation(["heuristic"], len(pe.INITIAL_STATES) + 2, r=1, max_pushes=1, observation="rendered",
-                    flow="scripted-sim-state", quiet=True, seed=7)
+    pe.run_ablation(["heuristic"], len(pe.INITIAL_STATES) + 2, r=1, max_pushes=1, observation="rendered",
+                    flow="scripted-sim-state", seed=7)
     assert [s for _, s in calls] == [7] * len(pe.INITIAL_STATES) + [8, 8]
 
 

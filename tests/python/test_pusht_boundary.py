@@ -71,7 +71,7 @@ def test_t_segmentation_keeps_the_pusher_and_the_dream_finger_out(shape):
 
 def test_non_oracle_episode_and_dreamed_flow_inside_enforce():
     from d2f.pusht.dream import dream_and_flow
-    from d2f.pusht_cli import load_model
+    from d2f.pusht.dynamics import load_model
 
     world = d2f.sim.World.from_scene("push_t", seed=3)
     with enforce():
@@ -114,7 +114,7 @@ def test_episode_stops_on_its_own_estimate(tmp_path):
     assert r["pushes"] == 2 and r["stop"] == "push limit" and not r["success"]
     assert r["estimate"]["position_error"] > 0.001
     # an ordinary run that reaches the goal stops on its estimate: within tolerance, and the step before was not
-    from d2f.pusht_cli import load_model
+    from d2f.pusht.dynamics import load_model
 
     r = run_episode(load_model("particle"), 4, 0, r=64, max_pushes=15, flow="scripted-sim-state")
     assert r["stop"] == "estimate within tolerance", r["stop"]
@@ -127,7 +127,6 @@ def test_episode_stops_on_its_own_estimate(tmp_path):
 
 def test_ablation_records_a_raising_trial_and_goes_on(tmp_path, monkeypatch, capsys):
     import d2f.pusht.eval as ev
-    from d2f.pusht_cli import run_ablation
 
     real = ev.run_episode
 
@@ -137,9 +136,8 @@ def test_ablation_records_a_raising_trial_and_goes_on(tmp_path, monkeypatch, cap
         return real(model, state, seed, **kw)
 
     monkeypatch.setattr(ev, "run_episode", flaky)
-    assert run_ablation(["heuristic"], 3, r=8, max_pushes=1, observation="rendered", flow="scripted-sim-state",
-                        out=tmp_path, quiet=True) == 0
-    out = capsys.readouterr().out
+    out = ev.run_ablation(["heuristic"], 3, r=8, max_pushes=1, observation="rendered", flow="scripted-sim-state",
+                          out=tmp_path)
     assert "| heuristic |" in out and "| 1 |" in out and "RuntimeError: boom in state 1" in out
     assert "perception: non-oracle" in out
     doc = json.loads((tmp_path / "results.json").read_text())
@@ -164,17 +162,19 @@ def test_oracle_flag_names_the_upper_bound(tmp_path, capsys):
 
 
 def test_oracle_flag_reaches_d2f_eval_and_run(tmp_path, monkeypatch):
-    import d2f.pusht_cli as pc
+    import d2f.pusht.eval as pe
+    import d2f.pusht.run as pr
     from d2f.cli import main
 
     seen = {}
-    monkeypatch.setattr(pc, "run_ablation", lambda *a, **k: seen.setdefault("eval", k) and 0)
-    monkeypatch.setattr(pc, "run_one", lambda *a, **k: seen.setdefault("run", k) and 0)
+    monkeypatch.setattr(pe, "run_ablation", lambda *a, **k: seen.setdefault("eval", k) and "table")
+    monkeypatch.setattr(pr, "run_one", lambda *a, **k: seen.setdefault("run", k) and {
+        "success": True, "stop": "test", "position_error": 0.0, "angle_error": 0.0, "pushes": 0, "total_s": 0.0, "artifacts": []})
     main(["eval", "--task", "push_t", "--oracle", "--out", str(tmp_path)])
     main(["run", "--task", "push_t", "--oracle", "--out", str(tmp_path)])
     assert set(seen) == {"eval", "run"}
     if "oracle" not in seen["eval"] or "oracle" not in seen["run"]:
-        pytest.skip("d2f.tasks_cli does not pass --oracle on to Push-T yet (outside d2f.pusht): "
+        pytest.skip("d2f.cli.tasks does not pass --oracle on to Push-T yet (outside d2f.pusht): "
                     f"eval {'oracle' in seen['eval']}, run {'oracle' in seen['run']}")
     assert seen["eval"]["oracle"] is True and seen["run"]["oracle"] is True
     seen.clear()

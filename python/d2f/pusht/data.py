@@ -108,8 +108,9 @@ def save_transitions(path, data: dict, meta: dict) -> None:
         np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **data)
 
 
-def load_transitions(path) -> tuple[dict, dict]:
-    """(data, meta) from `save_transitions`. Raises FileNotFoundError / ValueError for a missing or foreign file."""
+def load_transitions(path, require: tuple[str, ...] = ()) -> tuple[dict, dict]:
+    """(data, meta) from `save_transitions`. Raises FileNotFoundError / ValueError for a missing or foreign
+    file, or one that lacks an array named in ``require`` (e.g. `d2f.pusht.dynamics.TRAINING_KEYS`)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no transitions file at {path}; make one with `d2f pusht collect`")
@@ -119,4 +120,7 @@ def load_transitions(path) -> tuple[dict, dict]:
     meta = json_object(z.pop("meta"), path, "transitions") if "meta" in z else {}
     if meta.get("format") != FORMAT:
         raise ValueError(f"{path} is not a {FORMAT} file (format {meta.get('format')!r})")
+    missing = [k for k in require if k not in z]
+    if missing:
+        raise ValueError(f"{path} lacks {', '.join(missing)} (collected with --no-particles? the particle model needs them)")
     return z, meta

@@ -24,7 +24,11 @@ import numpy as np
 from d2f._extras import require
 from d2f.pusht.shape import wrap_angle
 
-__all__ = ["DynamicsModel", "HeuristicModel", "PoseModel", "fit_pose2d", "push_in_frame"]
+__all__ = ["CHECKPOINT_DIR", "MODELS", "DynamicsModel", "HeuristicModel", "PoseModel", "fit_pose2d", "load_model",
+           "push_in_frame", "train_model"]
+
+MODELS = ("heuristic", "pose", "pose-block", "particle")  # the dynamics models by name (`load_model`)
+CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"  # the shipped checkpoints: read, never written
 
 
 def _xyz(a) -> np.ndarray:
@@ -264,3 +268,66 @@ class PoseModel(DynamicsModel):
         net = _mlp(n_in, 3, ck["meta"]["hidden"], ck["meta"]["layers"])
         net.load_state_dict(ck["state"])
         return cls(net, ck["stats"], ck["meta"])
+
+
+# --- the models by name (d2f pusht, d2f eval/run --task push_t) -------------------------------------
+
+def _inputs(name: str) -> str:
+    return "world" if name == "pose" else "block-frame"
+
+
+def load_model(name: str, checkpoint_dir=None) -> DynamicsModel:
+    """A dynamics model by name (`MODELS`); learned ones from ``checkpoint_dir`` (default: the shipped
+    checkpoints, `CHECKPOINT_DIR`). FileNotFoundError for a missing checkpoint, ValueError for one that
+    cannot be read or holds another model."""
+    if name not in MODELS:
+        raise ValueError(f"expected a dynamics model in {MODELS}, got {name!r}")
+    d = Path(checkpoint_dir) if checkpoint_dir else CHECKPOINT_DIR
+    if checkpoint_dir and not d.is_dir():
+        raise FileNotFoundError(f"--checkpoint-dir {d} is not a folder")
+    try:
+        return _load_model(name, d)
+    except (FileNotFoundError, ValueError):
+        raise
+    except Exception as e:  # noqa: BLE001 - a corrupt or foreign checkpoint file is bad input, not a crash
+        raise ValueError(f"cannot read the {name!r} checkpoint in {d}: {type(e).__name__}: {e}") from None
+
+
+def _load_model(name: str, d: Path) -> DynamicsModel:
+    if name == "heuristic":
+        return HeuristicModel()
+    if name in ("pose", "pose-block"):
+        model = PoseModel.load(d / f"{name}.pt")
+        if model.inputs != _inputs(name):
+            raise ValueError(f"{d / (name + '.pt')} holds a pose model with {model.inputs!r} inputs; {name!r} needs "
+                             f"{_inputs(name)!r} (retrain with `d2f pusht train --model {name}`)")
+        model.name = name
+        return model
+    from d2f.pusht.particle_model import ParticleModel
+
+    return ParticleModel.load(d / "particle.pt")
+
+
+# the arrays of a transitions file (`d2f.pusht.data`) each learned model trains on
+TRAINING_KEYS = {"pose": ("pose_before", "pose_after", "push"), "pose-block": ("pose_before", "pose_after", "push"),
+                 "particle": ("offsets", "feats", "xyz_after", "is_object", "push", "pose_before")}
+
+
+def train_model(name: str, data: dict, *, seed: int = 0, epochs: int | None = None, width: int = 32, blocks: int = 2,
+                log=None) -> DynamicsModel:
+    """Trains the learned model ``name`` ("pose", "pose-block" or "particle") on collected transitions
+    (`d2f.pusht.data.load_transitions`); ``epochs`` default 300 (pose models), 30 (particle); ``width``
+    and ``blocks``: the particle model's feature width and attention blocks. ValueError for another
+    name or transitions that lack the model's arrays (`TRAINING_KEYS`)."""
+    if name not in TRAINING_KEYS:
+        raise ValueError(f"expected a learned model in {tuple(TRAINING_KEYS)}, got {name!r}")
+    missing = [k for k in TRAINING_KEYS[name] if k not in data]
+    if missing:
+        raise ValueError(f"the transitions lack {', '.join(missing)} (collected with --no-particles? the particle "
+                         "model needs them)")
+    if name in ("pose", "pose-block"):
+        return PoseModel.train_on(data["pose_before"], data["pose_after"], data["push"], seed=seed, epochs=epochs or 300,
+                                  inputs=_inputs(name), log=log)
+    from d2f.pusht.particle_model import ParticleModel
+
+    return ParticleModel.train_on(data, seed=seed, epochs=epochs or 30, width=width, blocks=blocks, log=log)

@@ -38,7 +38,9 @@ Observation and flow modes are named in every result:
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -47,7 +49,7 @@ from d2f.pusht.particles import observe_particles
 from d2f.pusht.planner import LOOKAHEAD, plan_push
 from d2f.pusht.shape import TShape, pose2d, pose_from_2d, wrap_angle
 
-__all__ = ["INITIAL_STATES", "ablation_table", "prediction_error", "run_episode", "scripted_flow"]
+__all__ = ["INITIAL_STATES", "ablation_table", "prediction_error", "run_ablation", "run_episode", "scripted_flow"]
 
 INITIAL_STATES = tuple(range(10))  # scene seeds of the 10 fixed initial states
 OBSERVATIONS = ("sim-state", "rendered", "tracked")
@@ -301,3 +303,107 @@ def prediction_error(model: DynamicsModel, data: dict) -> dict:
         still.append(np.linalg.norm(xyz - true, axis=1).mean())
     return {"mean": float(np.mean(errs)), "median": float(np.median(errs)), "no_motion": float(np.mean(still)),
             "transitions": len(errs)}
+
+
+# --- the dynamics ablation (d2f pusht eval, d2f eval --task push_t) ---------------------------------
+
+def perception_of_run(oracle: bool, observation: str, flow: str) -> dict:
+    """The run's perception record (issue 12), before any episode has run."""
+    from d2f.pusht.dream import _depth_name
+    from d2f.pusht.perception import segmentation_name
+
+    return {"oracle": bool(oracle), "observation": observation, "segmentation": segmentation_name(oracle),
+            "localizer": ("simulator segmentation of I0 (oracle)" if oracle else "pusht-rgbd-segment")
+            if flow == "dreamed" else "none (scripted flow)",
+            "depth": _depth_name(None, oracle, "planar") if flow == "dreamed" else "none (scripted flow)",
+            "stop": "the simulator's success test (oracle)" if oracle else
+                    "the planner's own estimate of the T within the task tolerance"}
+
+
+def _error(e: BaseException) -> dict:
+    return {"type": type(e).__name__, "message": str(e)}
+
+
+def check_run(*, r: int, max_pushes: int, observation: str, flow: str, oracle: bool) -> None:
+    """ValueError for settings no episode can run with (before any work)."""
+    if r < 1 or max_pushes < 1:
+        raise ValueError(f"expected --r, --max-pushes >= 1, got {r}, {max_pushes}")
+    if observation not in OBSERVATIONS or flow not in FLOWS:
+        raise ValueError(f"expected --observation in {OBSERVATIONS} and --flow in {FLOWS}, got {observation!r}, {flow!r}")
+    if observation == "sim-state" and not oracle:
+        raise ValueError("--observation sim-state reads the T's pose from the simulator: it needs --oracle")
+
+
+def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation: str, flow: str, checkpoint_dir=None,
+                 out=None, oracle: bool = False, seed: int = 0, command: str = "", log=None) -> str:
+    """Runs ``trials`` episodes per dynamics model (names, `d2f.pusht.dynamics.MODELS`; default particle,
+    pose, heuristic; trial k: initial state k % 10, planner seed ``seed`` + k // 10) and returns the
+    ablation table (`ablation_table`). With ``out`` it writes results.json (with ``command``), table.md
+    (after every trial, so an interrupted run keeps what it did) and the dreamed flows. A trial that
+    raises — or whose initial state's flow could not be extracted — is recorded with its error (type and
+    message) and counts as a failure; the ablation goes on. ``oracle``: the named upper bound (see the
+    module). ``log``: a callable for progress lines. ValueError for bad settings, before any work."""
+    from d2f.pusht import dynamics as dyn
+
+    say = log or (lambda m: None)
+    dynamics = list(dynamics or ("particle", "pose", "heuristic"))
+    if trials < 1:
+        raise ValueError(f"expected --trials >= 1, got {trials}")
+    check_run(r=r, max_pushes=max_pushes, observation=observation, flow=flow, oracle=oracle)
+    models = {name: dyn.load_model(name, checkpoint_dir) for name in dynamics}  # fail before any work
+    t_start = time.perf_counter()
+    perception = perception_of_run(oracle, observation, flow)
+    flows, flow_errors = {}, {}
+    if flow == "dreamed":
+        from d2f.pusht.dream import dreamed_flow
+
+        for state in sorted({INITIAL_STATES[k % len(INITIAL_STATES)] for k in range(trials)}):
+            try:
+                flows[state] = dreamed_flow(state, oracle=oracle)
+            except Exception as e:  # noqa: BLE001 - trial isolation: the state's trials record it
+                flow_errors[state] = _error(e)
+                say(f"dreamed flow of initial state {state} failed: {type(e).__name__}: {e}")
+                continue
+            f = flows[state]
+            say(f"dreamed flow of initial state {state}: {int(f.visible[0].sum())} points, "
+                f"{100 * f.visible[-1].sum() / max(f.visible[0].sum(), 1):.0f} % visible at the end")
+    out = Path(out) if out else None
+    if out:
+        out.mkdir(parents=True, exist_ok=True)
+        for state, f in flows.items():
+            (out / "flows").mkdir(exist_ok=True)
+            f.save(out / "flows" / f"state_{state}.npz")
+    results = {name: [] for name in models}
+
+    def write(final: bool) -> str:
+        table = ablation_table({k: v for k, v in results.items() if v})
+        if out:
+            from d2f._atomic import write_text_atomic
+
+            doc = {"command": command, "perception": perception, "complete": final,
+                   "wall_s": round(time.perf_counter() - t_start, 1), "results": results}
+            write_text_atomic(out / "results.json", json.dumps(doc, indent=1) + "\n")
+            write_text_atomic(out / "table.md", table + "\n")
+        return table
+
+    for name, model in models.items():
+        for k in range(trials):
+            state, planner_seed = INITIAL_STATES[k % len(INITIAL_STATES)], seed + k // len(INITIAL_STATES)
+            try:
+                if state in flow_errors:
+                    raise RuntimeError(f"no flow for initial state {state}: {flow_errors[state]['type']}: "
+                                       f"{flow_errors[state]['message']}")
+                res = run_episode(model, state, planner_seed, r=r, max_pushes=max_pushes, observation=observation, flow=flow,
+                                  dreamed=flows.get(state), oracle=oracle)
+            except Exception as e:  # noqa: BLE001 - trial isolation: recorded, the ablation goes on
+                res = {"initial_state": state, "seed": planner_seed, "success": False, "pushes": 0, "error": _error(e),
+                       "observation": observation, "flow": flow, "perception": perception}
+            results[name].append({"trial": k, **res})
+            if log:
+                what = (f"error {res['error']['type']}: {res['error']['message']}" if "error" in res else
+                        f"{'success' if res['success'] else 'fail'} after {res['pushes']} pushes "
+                        f"({100 * res['position_error']:.1f} cm, {res['angle_error'] * 57.2958:.1f} deg; stop: {res['stop']})")
+                log(f"{name} trial {k}: state {state} seed {planner_seed} {what}")
+            if out:
+                write(False)
+    return write(True)

@@ -1,7 +1,11 @@
-"""The ``d2f`` command line. Each area registers its subcommand here, in one line.
+"""The ``d2f`` command line: this module dispatches, one module per command group parses.
 
-A subcommand module exposes ``register(subparsers)``, which adds its parser and sets
-``func=<callable(args) -> int>``. Heavy imports happen inside the command, not at start-up.
+``d2f.cli.<group>`` (``robots``: ``d2f robot``; ``flow``: ``d2f flow``; ``sim``: ``d2f scene``; ``tasks``:
+``d2f run``, ``d2f eval``; ``pipeline``: ``d2f grasp``, ``d2f plan``; ``pusht``: ``d2f pusht``) and
+``d2f.view.cli`` (``d2f view``), ``d2f.rl.cli`` (``d2f rl``) each expose ``register(subparsers)``, which
+adds its parser and sets ``func=<callable(args) -> int>``. A command module parses and checks its
+arguments, calls into the library and prints; the work itself lives in the library. Heavy imports
+happen inside the command, not at start-up. ``python -m d2f.cli`` is the ``d2f`` script.
 
 Exit codes (every subcommand): 0 success, 1 the task ran and failed (a verdict, a plan that is not
 ok), 2 bad input (one line on stderr, no traceback, nothing written), 3 an internal error (a one-line
@@ -23,12 +27,12 @@ SEED_MAX = 2**32 - 1  # every seed fits the C++ engine's and torch's seed types,
 
 # Modules that register subcommands, imported only when the CLI runs.
 _COMMANDS: list[str] = [
-    "d2f.robots_cli",
-    "d2f.flow_cli",
-    "d2f.sim_cli",
-    "d2f.tasks_cli",
-    "d2f.pipeline_cli",
-    "d2f.pusht_cli",
+    "d2f.cli.robots",
+    "d2f.cli.flow",
+    "d2f.cli.sim",
+    "d2f.cli.tasks",
+    "d2f.cli.pipeline",
+    "d2f.cli.pusht",
     "d2f.view.cli",
     "d2f.rl.cli",
 ]
@@ -175,7 +179,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"d2f {name}: internal error: {type(e).__name__}: {msg}" + ("" if args.debug else " (--debug for the traceback)"),
               file=sys.stderr)
         return EXIT_INTERNAL
-
-
-if __name__ == "__main__":
-    sys.exit(main())

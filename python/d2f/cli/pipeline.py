@@ -9,7 +9,7 @@ from d2f.cli import check_in_file, check_out_file, count, finite
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from d2f.tasks_cli import add_object_arguments
+    from d2f.cli.tasks import add_object_arguments
 
     g = sub.add_parser("grasp", help="grasp candidates on the object in a calibrated RGB-D view, in the order to try them",
                        description="D0 back-projected inside the object's mask (from --point/--box/--mask), obstacles D0 minus "

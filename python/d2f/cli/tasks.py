@@ -1,4 +1,5 @@
-"""``d2f run`` and ``d2f eval``: the paper's tasks end to end on the offline default (issue 6)."""
+"""``d2f run`` and ``d2f eval``: the paper's tasks end to end on the offline default (issue 6); the work is
+`d2f.tasks.run`, `d2f.tasks.eval`, `d2f.pipeline.run` (from files) and, for ``--task push_t``, `d2f.cli.pusht`."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ INTERFACE_HELP = ("how the video becomes motion (the paper's comparison of inter
 
 def register(sub: argparse._SubParsersAction) -> None:
     from d2f.pipeline.plan import INTERFACES
-    from d2f.pusht_cli import add_ablation_arguments
+    from d2f.cli.pusht import add_ablation_arguments
     from d2f.tasks.specs import TASKS
 
     p = sub.add_parser("run", help="one task end to end: dreamed video → flow → grasp → plan → Bullet → success; "
@@ -175,18 +176,13 @@ def run(args) -> int:
         raise ValueError(f"--{given[0].replace('_image', '').replace('_', '-')} is for a run from files; it does not combine with --task")
     check_out_dir(args.out)
     if args.task == "push_t":
-        from d2f.pusht_cli import run_one
+        from d2f.cli.pusht import run_one
 
         gen = _generator(args)
         if gen not in ("sim", "file") or args.candidates != 1:
             raise ValueError("d2f run --task push_t takes --video-generator sim or file, one candidate (the video models "
                              "run with the other tasks; d2f.video.diffusion's wan2.1-flf2v-14b takes Push-T's goal image)")
-        dyn = args.dynamics or ["particle"]
-        if len(dyn) != 1:
-            raise ValueError(f"d2f run takes one --dynamics model, got {len(dyn)}")
-        return run_one(dyn[0], args.seed, planner_seed=args.planner_seed, r=args.r, max_pushes=args.max_pushes,
-                       observation=args.observation, flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out,
-                       quiet=args.quiet, video=args.video if gen == "file" else None, oracle=args.oracle)
+        return run_one(args, video=args.video if gen == "file" else None)
     if args.dynamics is not None:
         raise ValueError("--dynamics applies to --task push_t only")
     opts = _options(args)
@@ -211,11 +207,9 @@ def evaluate(args) -> int:
     if "push_t" in args.task:
         if len(args.task) > 1:
             raise ValueError("--task push_t runs the Push-T dynamics ablation; evaluate it on its own")
-        from d2f.pusht_cli import run_ablation
+        from d2f.cli.pusht import run_ablation
 
-        return run_ablation(args.dynamics, args.trials, r=args.r, max_pushes=args.max_pushes, observation=args.observation,
-                            flow=args.flow, checkpoint_dir=args.checkpoint_dir, out=args.out, quiet=args.quiet,
-                            oracle=args.oracle, seed=args.seed)
+        return run_ablation(args, seed=args.seed)
     from d2f.tasks.eval import evaluate_tasks
 
     if args.dynamics is not None:
