@@ -1,10 +1,9 @@
-"""``d2f flow``: video + RGB-D + camera + object → ObjectFlow (.npz), an overlay video and a 3D plot."""
+"""``d2f flow``: video + RGB-D + camera + object → ObjectFlow (.npz), an overlay video and a 3D plot
+(`d2f.flow.inputs`, `d2f.flow.pipeline`, `d2f.flow.health`, `d2f.flow.viz`)."""
 
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
 
 from d2f.cli import check_in_file, check_out_file, count, finite, positive, seed
 
@@ -50,64 +49,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _stages(args, inputs):
-    from d2f.flow import depth as dep
-    from d2f.flow import localize as loc
-    from d2f.flow import models, track
-    from d2f.flow.pipeline import FlowStages
-
-    if args.mask:
-        localizer = loc.GivenMask(args.mask)
-    elif args.box:
-        localizer = loc.BoxGrabCut(args.box)
-    elif args.points:
-        if len(args.points) % 2:
-            raise ValueError(f"expected --points as pairs u v, got {len(args.points)} numbers")
-        localizer = loc.PointsGrabCut([args.points[i:i + 2] for i in range(0, len(args.points), 2)])
-    else:
-        localizer = loc.GroundedSam.from_models_dir(args.models_dir)
-    tracker = track.make_tracker(args.tracker, args.models_dir)
-    if inputs.depth_video is not None:
-        depth = dep.ProvidedDepth(inputs.depth_video, align=args.align_depth)
-    elif args.depth_model == "depth-anything-v2":
-        depth = dep.DepthAnything(models.model_path("depth-anything-v2", args.models_dir))
-    else:
-        depth = "rigid"
-    hand = None
-    if args.hand:
-        from d2f.flow.hand import MediapipeHand
-
-        hand = MediapipeHand()
-    part_masks = parts = None
-    if args.part_masks:
-        part_masks = np.load(args.part_masks, allow_pickle=False).astype(bool)
-        if part_masks.shape != inputs.frames.shape[:3]:
-            raise ValueError(f"expected --part-masks of shape {inputs.frames.shape[:3]} (T×H×W), got {part_masks.shape}")
-    if args.parts:
-        if args.parts.endswith(".npy"):
-            parts = np.load(args.parts, allow_pickle=False)
-        else:
-            import cv2
-
-            parts = cv2.imread(args.parts, cv2.IMREAD_GRAYSCALE)
-            if parts is None:
-                raise ValueError(f"cannot read the part label image {args.parts}")
-    return FlowStages(localizer, tracker, depth, hand, parts, part_masks)
-
-
 def run(args: argparse.Namespace) -> int:
     from d2f.flow.inputs import make_inputs
-    from d2f.flow.pipeline import FlowOptions, extract_flow
+    from d2f.flow.pipeline import FlowOptions, extract_flow, make_stages
 
     out = check_out_file(args.out, suffixes=(".npz",))
     if args.points and len(args.points) % 2:
         raise ValueError(f"expected --points as pairs u v, got {len(args.points)} numbers")
+    points = [args.points[i:i + 2] for i in range(0, len(args.points), 2)] if args.points else None
     for name in ("part_masks", "parts", "mask", "depth_video", "rgb"):
         if getattr(args, name):
             check_in_file(getattr(args, name), "--" + name.replace("_", "-"))
     inputs = make_inputs(args.video, args.rgb, args.depth, args.camera, fps=args.fps, instruction=args.instruction,
                          object_name=args.object, depth_video=args.depth_video)
-    stages = _stages(args, inputs)
+    stages = make_stages(inputs, mask=args.mask or None, box=args.box or None, points=points, tracker=args.tracker,
+                         models_dir=args.models_dir, depth_model=args.depth_model, align_depth=args.align_depth,
+                         hand=args.hand, part_masks=args.part_masks or None, parts=args.parts or None)
     opts = FlowOptions(n=args.num_points, seed=args.seed, movable_only=args.movable_only, smooth_window=args.smooth)
     flow = extract_flow(inputs, stages, opts, progress=not args.quiet)
     from d2f.flow.health import assess, tracker_evidence

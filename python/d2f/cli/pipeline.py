@@ -1,11 +1,12 @@
 """``d2f grasp`` and ``d2f plan``: the real robot's stages on their own (issue 12), each reading and
-writing saved values (grasps.json, flow.npz, plan.npz, plan.d2ftraj)."""
+writing saved values (grasps.json, flow.npz, plan.npz, plan.d2ftraj); the work is
+`d2f.pipeline.run.grasps_from_files` and `plan_from_files`."""
 
 from __future__ import annotations
 
 import argparse
 
-from d2f.cli import check_in_file, check_out_file, count, finite
+from d2f.cli import EXIT_FAILED, EXIT_OK, check_in_file, check_out_file, count, finite
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,64 +40,31 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def grasp(args) -> int:
-    from d2f.observation import Observation
-    from d2f.pipeline.flow import LocalizerSpec, make_localizer
-    from d2f.pipeline.grasp import grasp_set
-    from d2f.pipeline.run import load_robot
+    from d2f.pipeline.run import grasps_from_files
 
     check_out_file(args.out, suffixes=(".json",))
-    obs = Observation.from_files(args.rgb, args.depth, args.camera)
-    load_robot(args.robot)
-    flow = _load_flow(args.flow) if args.flow else None
-    if flow is not None and flow.mask.shape != obs.size:
-        raise ValueError(f"{args.flow}: the flow is for {flow.mask.shape[1]}x{flow.mask.shape[0]} images, I0 is {obs.size[1]}x{obs.size[0]}")
-    given = any(v is not None for v in (args.point, args.box, args.mask, args.localizer))
-    if given:
-        mask = make_localizer(LocalizerSpec(point=args.point, box=args.box, mask=args.mask,
-                                            grounded_sam=args.localizer == "grounded-sam", models_dir=args.models_dir), obs).localize(obs.rgb)
-    elif flow is not None:
-        mask = flow.mask
-    else:
-        raise ValueError("give the object: --point U V, --box X0 Y0 X1 Y1, --mask FILE, or --flow (its mask)")
-    gs = grasp_set(obs, flow, mask)
-    gs.robot = args.robot
+    gs = grasps_from_files(rgb=args.rgb, depth=args.depth, camera=args.camera, flow=args.flow, point=args.point,
+                           box=args.box, mask=args.mask, localizer=args.localizer, models_dir=args.models_dir,
+                           robot=args.robot)
     gs.save(args.out)
     print(f"{len(gs)} grasp candidates, chosen #{gs.chosen} ({gs.reasons[0]}); written to {args.out}")
-    return 0
+    return EXIT_OK
 
 
 def plan(args) -> int:
-    from d2f.pipeline.grasp import GraspSet
-    from d2f.pipeline.run import _q0, load_robot, plan_from_grasps
+    from d2f.pipeline.run import plan_from_files
 
     check_out_file(args.out, suffixes=(".npz",))
     if args.controller:
         check_out_file(args.controller, "--controller")
-    robot = load_robot(args.robot)
-    q0 = _q0(robot, args.q0)
-    flow = _load_flow(args.flow)
     check_in_file(args.grasps, "grasps file")
-    grasps = GraspSet.load(args.grasps, robot=args.robot)
-    gp = plan_from_grasps(robot, flow, grasps, q0, steps=args.steps)
+    gp = plan_from_files(flow=args.flow, grasps=args.grasps, out=args.out, controller=args.controller, robot=args.robot,
+                         q0=args.q0, steps=args.steps)
     if gp is None:
         print("NOT PLANNED — no grasp in the order is reachable from q0")
-        return 1
+        return EXIT_FAILED
     p = gp.plan
-    p.metadata.update(gp.info())
-    p.save(args.out)
-    if p.success and args.controller:
-        p.save_controller(args.controller, lower=robot.lower, upper=robot.upper)
     print(("PLANNED" if p.success else f"NOT PLANNED ({p.status}: {p.message})") + f": grasp #{gp.index}, {len(p.times)} waypoints, "
           f"{p.duration:.2f} s (from --q0: {p.metadata.get('approach', {}).get('follow_from_s', 0.0):.2f} s of approach and grasp, "
           f"then the flow); written to {args.out}" + (f" and {args.controller}" if p.success and args.controller else ""))
-    return 0 if p.success else 1
-
-
-def _load_flow(path):
-    from pathlib import Path
-
-    from d2f.flow import ObjectFlow
-
-    if not Path(path).is_file():
-        raise FileNotFoundError(f"flow file not found: {path}")
-    return ObjectFlow.load(path)
+    return EXIT_OK if p.success else EXIT_FAILED

@@ -1,9 +1,9 @@
-"""``d2f scene``: list the shipped scenes, render a scene's cameras to files."""
+"""``d2f scene``: list the shipped scenes, render a scene's cameras to files (`d2f.sim.views`), displace a
+scene (`d2f.sim.displace`)."""
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -42,36 +42,12 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_render(args: argparse.Namespace) -> int:
-    import d2f.sim
-    from d2f._atomic import atomic_path, write_text_atomic
-    from d2f.sim._png import write_png
+    from d2f.sim.views import save_view
 
     out: Path = check_out_dir(args.out)
-    world = d2f.sim.World.from_scene(args.scene, seed=args.seed)
-    if not world.cameras:
-        raise ValueError(f"scene {args.scene!r} has no cameras")
-    cam = world.camera(args.camera) if args.camera else world.cameras[0]
-    view = world.render(cam)
-    out.mkdir(parents=True, exist_ok=True)
-    write_png(out / "rgb.png", view.rgb)
-    depth = np.asarray(view.depth, dtype=np.float32)
-    with atomic_path(out / "depth.npy") as tmp:
-        np.save(tmp, depth)
-    write_png(out / "depth_mm.png", np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16))
-    write_png(out / "seg.png", np.asarray(view.seg).astype(np.uint16))
-    meta = {
-        "width": cam.width,
-        "height": cam.height,
-        "K": np.asarray(cam.K).tolist(),
-        "T_robot_cam": np.asarray(cam.T_robot_cam).tolist(),
-        "camera": cam.name,
-        "scene": world.scene_name,
-        "seed": args.seed,
-        "depth": "depth.npy: float32 metres, 0 = no hit; depth_mm.png: uint16 millimetres (scale 0.001 m per unit)",
-        "segmentation": {str(i): label for i, label in enumerate(world.segmentation_labels)},
-    }
-    write_text_atomic(out / "camera.json", json.dumps(meta, indent=2))
-    print(f"wrote {out}/rgb.png, depth.npy, depth_mm.png, seg.png, camera.json ({cam.name}, {cam.width}x{cam.height})")
+    meta = save_view(args.scene, out, seed=args.seed, camera=args.camera)
+    print(f"wrote {out}/rgb.png, depth.npy, depth_mm.png, seg.png, camera.json ({meta['camera']}, "
+          f"{meta['width']}x{meta['height']})")
     return 0
 
 

@@ -217,3 +217,56 @@ def lift_thumb(thumb_2d: np.ndarray, depth_video: np.ndarray | None, tracks: np.
                 zc = camera.robot_to_cam(points[t, vis][j])[2]
                 out[t] = camera.cam_to_robot(camera.backproject(uv, zc))
     return out
+
+
+def make_stages(inputs: FlowInputs, *, mask=None, box=None, points=None, tracker: str | None = None,
+                models_dir=None, depth_model: str = "none", align_depth: bool = False, hand: bool = False,
+                part_masks=None, parts=None) -> FlowStages:
+    """The backends by name (``d2f flow``). Localiser: ``mask`` (a mask file), ``box`` (x0, y0, x1, y1 [px]) or
+    ``points`` ((u, v) pairs [px]) refined with GrabCut, else Grounding DINO + SAM 2 from ``models_dir``;
+    ``tracker``: a `d2f.flow.track.TRACKERS` name (default: the offline default); depth: the inputs' depth
+    video (``align_depth``: relative, aligned to D0), else ``depth_model="depth-anything-v2"`` from
+    ``models_dir``, else rigid mode; ``hand``: the thumb tip (mediapipe); ``part_masks``: a .npy file of
+    per-frame part masks (T×H×W); ``parts``: rigid mode's part label image on I0 (.npy or an image file).
+    ValueError for a file of the wrong shape or one that cannot be read."""
+    from d2f.flow import depth as dep
+    from d2f.flow import localize as loc
+    from d2f.flow import models, track
+
+    if mask is not None:
+        localizer = loc.GivenMask(mask)
+    elif box is not None:
+        localizer = loc.BoxGrabCut(box)
+    elif points is not None:
+        localizer = loc.PointsGrabCut(points)
+    else:
+        localizer = loc.GroundedSam.from_models_dir(models_dir)
+    tracker = track.make_tracker(tracker or track.DEFAULT_TRACKER, models_dir)
+    if inputs.depth_video is not None:
+        depth = dep.ProvidedDepth(inputs.depth_video, align=align_depth)
+    elif depth_model == "depth-anything-v2":
+        depth = dep.DepthAnything(models.model_path("depth-anything-v2", models_dir))
+    elif depth_model == "none":
+        depth = "rigid"
+    else:
+        raise ValueError(f"expected depth_model 'none' or 'depth-anything-v2', got {depth_model!r}")
+    thumb = None
+    if hand:
+        from d2f.flow.hand import MediapipeHand
+
+        thumb = MediapipeHand()
+    masks = labels = None
+    if part_masks is not None:
+        masks = np.load(part_masks, allow_pickle=False).astype(bool)
+        if masks.shape != inputs.frames.shape[:3]:
+            raise ValueError(f"expected --part-masks of shape {inputs.frames.shape[:3]} (T×H×W), got {masks.shape}")
+    if parts is not None:
+        if str(parts).endswith(".npy"):
+            labels = np.load(parts, allow_pickle=False)
+        else:
+            import cv2
+
+            labels = cv2.imread(str(parts), cv2.IMREAD_GRAYSCALE)
+            if labels is None:
+                raise ValueError(f"cannot read the part label image {parts}")
+    return FlowStages(localizer, tracker, depth, thumb, labels, masks)

@@ -22,7 +22,7 @@ import numpy as np
 
 from d2f._json import write_json_atomic
 
-__all__ = ["READY_Q", "load_robot", "plan_from_grasps", "run_files"]
+__all__ = ["READY_Q", "grasps_from_files", "load_robot", "plan_from_files", "plan_from_grasps", "run_files"]
 
 # the Franka's "ready" posture (franka_ros), the default start of a plan
 READY_Q = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
@@ -109,6 +109,66 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
 
     # the plan starts where the arm is, never with a jump (issue 14)
     gp.plan = with_approach(robot, gp.plan, q0, via=(gp.q_pre,), speed=speed)
+    return gp
+
+
+def _load_flow(path):
+    from d2f.flow import ObjectFlow
+
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"flow file not found: {path}")
+    return ObjectFlow.load(path)
+
+
+def grasps_from_files(*, rgb, depth, camera, flow=None, point=None, box=None, mask=None, localizer: str | None = None,
+                      models_dir=None, robot: str = "franka_panda"):
+    """``d2f grasp``: the grasp candidates (`d2f.pipeline.grasp.grasp_set`, a `GraspSet` in the order to
+    try them) on the object in the calibrated RGB-D view (I0 ``rgb``, D0 ``depth``, ``camera`` JSON). The
+    object: ``point`` (u, v), ``box``, ``mask`` or ``localizer="grounded-sam"`` (`d2f.pipeline.flow`), else
+    the mask of ``flow`` (a flow.npz, which also orders the grasps by its thumb or moving part).
+    ValueError / FileNotFoundError for bad input, before any work."""
+    from d2f.observation import Observation
+    from d2f.pipeline.flow import LocalizerSpec, make_localizer
+    from d2f.pipeline.grasp import grasp_set
+
+    obs = Observation.from_files(rgb, depth, camera)
+    load_robot(robot)
+    fl = _load_flow(flow) if flow else None
+    if fl is not None and fl.mask.shape != obs.size:
+        raise ValueError(f"{flow}: the flow is for {fl.mask.shape[1]}x{fl.mask.shape[0]} images, I0 is {obs.size[1]}x{obs.size[0]}")
+    if any(v is not None for v in (point, box, mask, localizer)):
+        spec = LocalizerSpec(point=point, box=box, mask=mask, grounded_sam=localizer == "grounded-sam", models_dir=models_dir)
+        object_mask = make_localizer(spec, obs).localize(obs.rgb)
+    elif fl is not None:
+        object_mask = fl.mask
+    else:
+        raise ValueError("give the object: --point U V, --box X0 Y0 X1 Y1, --mask FILE, or --flow (its mask)")
+    gs = grasp_set(obs, fl, object_mask)
+    gs.robot = robot
+    return gs
+
+
+def plan_from_files(*, flow, grasps, out, controller=None, robot: str = "franka_panda", q0=None, steps: int = 48):
+    """``d2f plan``: `plan_from_grasps` for a saved flow (flow.npz, robot base frame) and grasp set
+    (grasps.json) from ``q0`` (default: `READY_Q`). Writes the plan (with the grasp's `GraspPlan.info` in
+    its metadata) to ``out`` (plan.npz) and, when it is ok, the controller's trajectory file to
+    ``controller``. Returns the `GraspPlan`, or None (nothing written) when no grasp in the order is
+    reachable. ValueError / FileNotFoundError for bad input, before any work."""
+    from d2f.pipeline.grasp import GraspSet
+
+    model = load_robot(robot)
+    q = _q0(model, q0)
+    fl = _load_flow(flow)
+    if not Path(grasps).is_file():
+        raise FileNotFoundError(f"grasps file not found: {grasps}")
+    gs = GraspSet.load(grasps, robot=robot)
+    gp = plan_from_grasps(model, fl, gs, q, steps=steps)
+    if gp is None:
+        return None
+    gp.plan.metadata.update(gp.info())
+    gp.plan.save(out)
+    if gp.plan.success and controller:
+        gp.plan.save_controller(controller, lower=model.lower, upper=model.upper)
     return gp
 
 
