@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from d2f.cli import EXIT_FAILED, EXIT_OK, check_in_file, check_out_file, count, finite
+from d2f.cli import EXIT_FAILED, EXIT_OK, check_out_file, count, finite
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -57,7 +57,6 @@ def plan(args) -> int:
     check_out_file(args.out, suffixes=(".npz",))
     if args.controller:
         check_out_file(args.controller, "--controller")
-    check_in_file(args.grasps, "grasps file")
     gp = plan_from_files(flow=args.flow, grasps=args.grasps, out=args.out, controller=args.controller, robot=args.robot,
                          q0=args.q0, steps=args.steps)
     if gp is None:
