@@ -90,6 +90,15 @@ def test_the_cli_says_which_extra_and_exits_2(tmp_path):
     assert "Traceback" not in r.stderr and not out.exists()
 
 
+def test_a_learned_push_t_model_without_torch_names_the_extra(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "d2f.cli", "pusht", "eval", "--dynamics", "pose", "--trials", "1",
+                        "--flow", "scripted-sim-state"], capture_output=True, text=True, env=_env(tmp_path), timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("d2f pusht eval: error: ") and "install d2f[pusht]" in lines[0], r.stderr
+    assert "cannot read" not in lines[0] and "Traceback" not in r.stderr  # a missing extra, not a bad checkpoint
+
+
 def test_pyproject_core_holds_no_optional_dependency_and_every_named_extra_exists():
     from d2f._extras import EXTRAS
 

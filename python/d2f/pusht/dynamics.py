@@ -285,9 +285,11 @@ def load_model(name: str, checkpoint_dir=None) -> DynamicsModel:
     d = Path(checkpoint_dir) if checkpoint_dir else CHECKPOINT_DIR
     if checkpoint_dir and not d.is_dir():
         raise FileNotFoundError(f"--checkpoint-dir {d} is not a folder")
+    from d2f._extras import MissingExtra
+
     try:
         return _load_model(name, d)
-    except (FileNotFoundError, ValueError):
+    except (FileNotFoundError, ValueError, MissingExtra):  # MissingExtra: "install d2f[pusht]", as it is
         raise
     except Exception as e:  # noqa: BLE001 - a corrupt or foreign checkpoint file is bad input, not a crash
         raise ValueError(f"cannot read the {name!r} checkpoint in {d}: {type(e).__name__}: {e}") from None
