@@ -3,7 +3,9 @@ clip the verdict and each check's severity and value, with the time of tracking 
 real-video tracker ``motion``, the offline default, or ``lk``/``dis``), of the check and their sum (issue
 13's target: ≤ 10 s for 192 frames at 1280×720), decoding excluded. The object's frame-0 mask is the convex hull of the hand
 annotation's query points (tests/data/real_videos), dilated by 15 px — a stand-in for the user's box;
-the queries are 400 points sampled in it. Reads ../shared/fixtures/real_videos; exits with a message
+the queries are 400 points sampled in it. *End*: of those, how many are visible at the last frame and,
+where the annotation outlines the object there (``object_polygon_last``), the share of them inside
+the outline (on the object, not left on the background). Reads ../shared/fixtures/real_videos; exits with a message
 when absent. Not a test: nothing is asserted.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/flow_health.py [--tracker motion|lk|dis]"""
@@ -41,8 +43,8 @@ def main() -> int:
         return 0
     print(f"# machine: {describe()}")
     print(f"# tracker: {args.tracker}")
-    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | track [s] | health [s] | sum [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | end: visible (in object) | track [s] | health [s] | sum [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for ann_path in sorted((ROOT / "tests" / "data" / "real_videos").glob("*.json")):
         ann = json.loads(ann_path.read_text())
         frames, _ = read_video(VIDEOS / ann["video"])
@@ -65,6 +67,13 @@ def main() -> int:
         r = assess(frames, tracks, vis, mask, deformable=deformable, **tracker_evidence(tracker))
         t_health = time.perf_counter() - t
         cells = [f"{c.severity} ({c.value:.3g})" if c.value is not None else c.severity for c in r.checks.values()]
+        end = vis[-1]
+        cell = f"{int(end.sum())}/{len(queries)}"
+        if ann.get("object_polygon_last"):
+            poly = np.asarray(ann["object_polygon_last"], np.float32).reshape(-1, 1, 2)
+            inside = sum(cv2.pointPolygonTest(poly, (float(x), float(y)), False) >= 0 for x, y in tracks[-1][end])
+            cell += f" ({100 * inside / max(int(end.sum()), 1):.0f} %)"
+        cells.append(cell)
         print(f"| {ann['clip']} | {len(frames)} | {'yes' if r.usable else 'no'} | " + " | ".join(cells) +
               f" | {t_track:.2f} | {t_health:.2f} | {t_track + t_health:.2f} |")
     return 0

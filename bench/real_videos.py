@@ -3,7 +3,9 @@
 chained DIS (``d2f.flow.dis.ChainedDIS``, MEDIUM at long side 640, 2 px forward–backward check), on the
 annotation's frame-0 points. Prints per clip and overall TAP-Vid δ_avg and AJ (at 256×256, TAP-Vid's
 convention, and δ_avg at native pixels), occlusion accuracy, survival at the last frame and the share of
-the survivors on the object (≤ 8 native px from the annotation), the tracking time (median of
+the survivors on target (≤ 8 native px from the annotation), *kept* (of the points the annotation
+sees at the end, the share shown visible there) and *in object* (the visible ones inside the
+annotation's outline of the object at the last frame, where it has one), the tracking time (median of
 ``--repeat`` runs) and the machine. Reads ``../shared/fixtures/real_videos`` relative to the repository
 root. Not a test: nothing is asserted.
 
@@ -70,7 +72,9 @@ def main() -> int:
     trackers = [TRACKERS[k]() for k in args.trackers]
     print(f"# machine: {describe()}")
     print("# δ_avg, AJ: TAP-Vid (thresholds 1/2/4/8/16 px) at 256x256 unless marked native; OA: occlusion accuracy;")
-    print("# survival: queried points visible at the last frame; on object: of those, within 8 native px of the annotation")
+    print("# survival: queried points visible at the last frame; on target: of those, within 8 native px of the annotation;")
+    print("# kept: of the points the annotation sees at the last frame, shown visible there; in object: of the visible ones,")
+    print("# inside the annotation's outline of the object at the last frame (— where it has none)")
     print(f"# evaluated at the annotated frames after frame 0; time: median of {args.repeat} tracking run(s), decoding excluded\n")
     rows: dict[str, list] = {t.name: [] for t in trackers}
     for f in files:
@@ -86,8 +90,8 @@ def main() -> int:
         print(f"## {ann.clip}: {ann.num_points} points, {len(ann.frames)} annotated frames, {ann.num_frames} frames "
               f"{ann.size[0]}x{ann.size[1]}; object in view at the end: {'yes' if ann.object_in_view_at_end else 'no'} "
               f"(annotated visible there: {int(ann.visible[-1].sum())}/{ann.num_points}); annotation ±{ann.accuracy_px:g} px\n")
-        print("| tracker | δ_avg | AJ | δ_avg native | AJ native | OA | survival | on object | time [s] |")
-        print("|---|---|---|---|---|---|---|---|---|")
+        print("| tracker | δ_avg | AJ | δ_avg native | AJ native | OA | survival | on target | kept | in object | time [s] |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for tr in trackers:
             times = []
             for _ in range(max(1, args.repeat)):
@@ -101,12 +105,15 @@ def main() -> int:
             print(f"| {tr.name} | {fmt(m['delta_avg'])} | {fmt(m['average_jaccard'])} | {fmt(mn['delta_avg'])} | "
                   f"{fmt(mn['average_jaccard'])} | {fmt(m['occlusion_accuracy'])} | "
                   f"{s['num_visible_last']}/{s['num_queried']} ({fmt(s['survival'])}) | "
-                  f"{s['num_on_object']}/{s['num_visible_last']} ({fmt(s['on_object'])}) | {statistics.median(times):.2f} |")
+                  f"{s['num_on_object']}/{s['num_visible_last']} ({fmt(s['on_object'])}) | "
+                  f"{s['num_kept']}/{s['gt_visible_last']} ({fmt(s['kept'])}) | "
+                  f"{(str(s['num_in_object']) + '/' + str(s['num_visible_last']) + ' (' + fmt(s['in_object']) + ')') if ann.object_polygon_last is not None else '—'} | "
+                  f"{statistics.median(times):.2f} |")
         print()
         del frames
     print("## overall (mean over clips of the per-clip values; survival and on object pooled over points)\n")
-    print("| tracker | clips | δ_avg | AJ | δ_avg native | AJ native | OA | survival | on object | time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| tracker | clips | δ_avg | AJ | δ_avg native | AJ native | OA | survival | on target | kept | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, r in rows.items():
         if not r:
             continue
@@ -118,10 +125,13 @@ def main() -> int:
         vl = sum(s["num_visible_last"] for _, _, s, _ in r)
         nq = sum(s["num_queried"] for _, _, s, _ in r)
         on = sum(s["num_on_object"] for _, _, s, _ in r)
+        kp = sum(s["num_kept"] for _, _, s, _ in r)
+        gv = sum(s["gt_visible_last"] for _, _, s, _ in r)
         print(f"| {name} | {len(r)} | {fmt(mean([m['delta_avg'] for m, _, _, _ in r]))} | "
               f"{fmt(mean([m['average_jaccard'] for m, _, _, _ in r]))} | {fmt(mean([n['delta_avg'] for _, n, _, _ in r]))} | "
               f"{fmt(mean([n['average_jaccard'] for _, n, _, _ in r]))} | {fmt(mean([m['occlusion_accuracy'] for m, _, _, _ in r]))} | "
               f"{vl}/{nq} ({fmt(vl / nq if nq else float('nan'))}) | {on}/{vl} ({fmt(on / vl if vl else float('nan'))}) | "
+              f"{kp}/{gv} ({fmt(kp / gv if gv else float('nan'))}) | "
               f"{sum(t for _, _, _, t in r):.2f} |")
     return 0
 

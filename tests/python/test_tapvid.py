@@ -100,6 +100,28 @@ def test_visible_where_the_truth_is_occluded_is_not_on_object():
     assert s["gt_visible_last"] == 3
 
 
+def test_kept_counts_only_what_the_truth_sees_and_in_object_reads_the_outline():
+    d = _annotation().to_dict()
+    d["points"][2]["track"][-1] = None  # self-occluded at the end: a right tracker hides it
+    d["object_polygon_last"] = [[0.0, 10.0], [30.0, 10.0], [30.0, 30.0], [0.0, 30.0]]  # around points 0 and 1
+    ann = tapvid.Annotation.from_dict(d)
+    tr, vis = _perfect(ann)
+    vis[-1, 2] = False
+    vis[-1, 3] = False  # point 3 lost at the end
+    s = tapvid.survival(tr, vis, ann)
+    assert s["gt_visible_last"] == 3 and s["num_kept"] == 2 and s["kept"] == pytest.approx(2 / 3)
+    assert s["survival"] == pytest.approx(2 / 4)  # the strict share counts the hidden point 2 against it
+    assert s["num_in_object"] == 2 and s["in_object"] == 1.0
+    tr[-1, 1] = (60.0, 20.0)  # point 1 left on the background, outside the outline
+    s = tapvid.survival(tr, vis, ann)
+    assert s["num_in_object"] == 1 and s["in_object"] == pytest.approx(1 / 2)
+    assert np.isnan(tapvid.survival(*_perfect(_annotation()), _annotation())["in_object"])  # no outline
+    assert tapvid.Annotation.from_dict(ann.to_dict()).object_polygon_last.tolist() == d["object_polygon_last"]
+    bad = copy.deepcopy(d); bad["object_polygon_last"] = [[0.0, 10.0], [30.0, 10.0]]
+    with pytest.raises(ValueError, match="object_polygon_last as at least 3"):
+        tapvid.Annotation.from_dict(bad)
+
+
 def test_lost_points_and_empty_denominators():
     ann = _annotation()
     tr, vis = _perfect(ann)

@@ -31,11 +31,27 @@ seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame
    reported only after ``confirm`` frames seen in a row. A seen point moves with the
    flow; any other is carried by the model and reported occluded (TAP-Vid's convention: an occluded
    point's position is the tracker's estimate). The reference patch is the last seen one.
-5. **Re-acquisition.** Every ``search_every`` frames each carried point searches its reference patch
+5. **The body.** With ``body_share`` (default 0.6; None: off), a RANSAC homography from the frame-0
+   positions of the points seen at t to their positions at t: when at least that share of them (and
+   8) are its inliers — the object moves as one plane-like body — a carried point that was an inlier
+   when last seen, and whose local model has no seen neighbours left, is put where it maps the
+   point's frame-0 position instead of where the chained fallback drifts to (anchored at frame 0: no
+   drift accumulates while a whole region is carried through blur or under the hand). The issue's
+   "object-level motion model that carries lost points"; a deforming or articulated object fails the
+   share and keeps the chained model. Where the local model has seen neighbours it stays (it also
+   follows what a plane does not: on the simulated box the body everywhere costs 0.4 mm in rigid
+   mode). On the fixture clips δ_avg 74.3 → 75.0, AJ 56.1 → 56.3 (bench/real_videos.py).
+6. **Re-acquisition.** Every ``search_every`` frames each carried point searches its reference patch
    within ``search_px`` of the model's estimate (``cv2.matchTemplate``, normalised correlation); a
    match ≥ ``ncc_reacquire`` that the matches of its carried neighbours agree with (``agree_px``)
-   moves it there, a candidate the checks of 4 must then confirm.
-6. **Camera motion.** The flow on a grid of about ``background`` pixels (outside the object's current
+   moves it there, a candidate the checks of 4 must then confirm. Only a point the model still
+   knows where to look for comes back (validated by the motion model, as the issue asks): one carried
+   by seen neighbours, by the seen object's similarity or by the body — or, with none of those, one
+   that was at rest when last seen (moving at most ``anchor_px`` px per frame against the camera:
+   an object resting under a passing hand). A point lost while it moved with nothing left to follow
+   stays occluded: on the microwave clips the door's free edge, lost as the door swings shut, came
+   back on the counter's edge that then stood where it had been (``anchor_px=None``: the old rule).
+7. **Camera motion.** The flow on a grid of about ``background`` pixels (outside the object's current
    region, dilated by half its size) gives a RANSAC homography per step; their product, frame 0 → t,
    is in ``diagnostics["camera_homographies"]`` (used by `d2f.flow.health`'s camera check) and
    carries points without object support. ``diagnostics["appearance_change"]`` (T,) is, per frame,
@@ -105,7 +121,9 @@ class MotionTracker:
     ``"medium"``, ``"ultrafast"``); ``support``: about how many support points to add on the object;
     ``neighbours``: neighbours per point; ``patch``: reference patch side [working px, odd].
     ``max_search``: the most carried points that search for their patch at one frame (they take
-    turns). Thresholds in full-resolution px. ``track(..., mask=M)`` takes the object's frame-0 mask
+    turns). ``body_share``: the inlier share of the body homography above which it carries the
+    carried points (None: the local model only). ``anchor_px``: the motion [px/frame, against the
+    camera] above which a point lost without a model may not come back (None: it may). Thresholds in full-resolution px. ``track(..., mask=M)`` takes the object's frame-0 mask
     (``takes_mask``) for the support points and the background. The same video and queries always
     give the same tracks.
     """
@@ -119,12 +137,19 @@ class MotionTracker:
                  search_every: int = 3, search_px: float = 40.0, agree_px: float = 4.0,
                  colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 150,
                  flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0,
-                 max_search: int = 256, colour_drift: float = 1.5):
+                 max_search: int = 256, colour_drift: float = 1.5,
+                 body_share: float | None = 0.6, anchor_px: float | None = 1.0):
         if flow not in ("lk", "dis"):
             raise ValueError(f"expected flow 'lk' or 'dis', got {flow!r}")
         self.flow, self.lk_win, self.carry_share, self.ncc_renew = flow, int(lk_win), float(carry_share), float(ncc_renew)
         self.max_search = max(1, int(max_search))
         self.colour_drift = float(colour_drift)
+        if body_share is not None and not 0.0 < body_share <= 1.0:
+            raise ValueError(f"expected body_share in (0, 1] or None (no body model), got {body_share}")
+        self.body_share = None if body_share is None else float(body_share)
+        if anchor_px is not None and not (np.isfinite(anchor_px) and anchor_px > 0):
+            raise ValueError(f"expected anchor_px > 0 px or None, got {anchor_px}")
+        self.anchor_px = None if anchor_px is None else float(anchor_px)
         if preset not in _PRESETS:
             raise ValueError(f"expected preset one of {sorted(_PRESETS)}, got {preset!r}")
         if long_side < 16:
@@ -158,7 +183,7 @@ class MotionTracker:
     def params(self) -> dict:
         return {k: getattr(self, k) for k in ("long_side", "preset", "fb_px", "fb_rel", "consistency_px",
                                               "consistency_rel", "ncc_seen", "ncc_reacquire", "patch", "support",
-                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew", "max_search", "colour_drift")}
+                                              "neighbours", "search_every", "search_px", "agree_px", "colour_de", "confirm", "hand_mask", "background", "flow", "lk_win", "carry_share", "ncc_renew", "max_search", "colour_drift", "body_share", "anchor_px")}
 
     # ---- set-up -------------------------------------------------------------------------------------
 
@@ -214,9 +239,10 @@ class MotionTracker:
     # ---- the motion model ---------------------------------------------------------------------------
 
     def _predict(self, p: np.ndarray, disp: np.ndarray, reliable: np.ndarray, nbr: np.ndarray,
-                 fallback: np.ndarray) -> np.ndarray:
+                 fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Predicted displacement (N, 2) of every point from its reliable neighbours' flow: a weighted
-        affine fit (median pre-selection, ridge toward translation), else ``fallback`` (N, 2)."""
+        affine fit (median pre-selection, ridge toward translation), else ``fallback`` (N, 2); and
+        (N,) whether the fit had at least three neighbours."""
         N, K = nbr.shape
         valid = (nbr >= 0)
         j = np.where(valid, nbr, 0)
@@ -238,7 +264,7 @@ class MotionTracker:
         pred = sol[:, 0, :]
         nw = w.sum(axis=1)
         pred = np.where((nw >= 3)[:, None], pred, np.where((cnt >= 1)[:, None], np.nan_to_num(med), fallback))
-        return pred
+        return pred, nw >= 3
 
     # ---- tracking -----------------------------------------------------------------------------------
 
@@ -317,6 +343,10 @@ class MotionTracker:
         n_started = int(started.sum())
         seen = started.copy()
         candidate = np.zeros(N, bool)                                         # re-found by search, to confirm
+        member = started.copy()                                               # moved with the body when last seen
+        moving = np.zeros(N, bool)                                            # moving (not with the camera) when last seen
+        anchored = started.copy()
+        body_used = np.zeros(T, bool)
         bar = None
         if progress:
             from tqdm import tqdm
@@ -376,12 +406,15 @@ class MotionTracker:
             fallback = ph[:, :2] / ph[:, 2:3] - p
             reliable = seen & fb_ok & started
             # (only with a fifth of the object behind it: a few survivors on the hand must not drag the rest)
+            cam_fallback = fallback
+            object_fallback = False
             if reliable.sum() >= max(6, self.carry_share * started.sum()):
                 A, _ = cv2.estimateAffinePartial2D(p[reliable].astype(np.float32), p1[reliable].astype(np.float32),
                                                    method=cv2.RANSAC, ransacReprojThreshold=2.0)
                 if A is not None:
                     fallback = p @ A[:, :2].T + A[:, 2] - p
-            pred = self._predict(p, disp, reliable, nbr, fallback)
+                    object_fallback = True
+            pred, local_ok = self._predict(p, disp, reliable, nbr, fallback)
             pmag = np.linalg.norm(pred, axis=1)
             consistent = np.linalg.norm(disp - pred, axis=1) <= self.consistency_px + self.consistency_rel * pmag
 
@@ -419,6 +452,16 @@ class MotionTracker:
             # of what it followed (at least a quarter of the object: a few survivors say little)
             change[t] = recoloured / max(int(held), 0.25 * n_started, 1)
             # nor does a point come back alone: at least two of its neighbours must be seen with it
+            # where the model knows where a point is: seen, carried by seen neighbours or the seen
+            # object, or — with none of those — it was at rest when last seen (the background's motion
+            # then carries it: an object resting under a passing hand)
+            if self.anchor_px is not None:
+                followed = seen & now  # this frame's flow is the point's own (consistent, checked)
+                moving = np.where(followed, np.linalg.norm(disp - cam_fallback, axis=1) > self.anchor_px, moving)
+                anchored = seen | local_ok | object_fallback | ~moving
+                # a point lost while it moved, with no model left to say where it went, may not come
+                # back where it merely looks the same (the counter's edge where the door's edge was)
+                now &= seen | anchored
             back = now & ~seen
             if back.any():
                 jn = np.where(nbr >= 0, nbr, 0)
@@ -428,6 +471,25 @@ class MotionTracker:
             reacq = now & ~seen
             new = np.where(now[:, None], p1, p + pred)
             new[~started] = np.nan
+            if self.body_share is not None:
+                # the body: a RANSAC homography from frame 0 to now of the points seen now; when most
+                # of them move with it, the carried points that moved with it when last seen are put
+                # where it maps their frame-0 position (no drift accumulates while they are carried)
+                S = now & started
+                if S.sum() >= 8:
+                    thr = 2.0 + 0.01 * obj_size
+                    Hb, inl = cv2.findHomography(P[S].astype(np.float64), new[S], cv2.RANSAC, thr)
+                    if Hb is not None and np.all(np.isfinite(Hb)):
+                        inl = inl.ravel().astype(bool)
+                        member[np.nonzero(S)[0]] = inl
+                        if inl.mean() >= self.body_share and inl.sum() >= 8:
+                            # (where its local model has no seen neighbours: its chain has nothing to go on)
+                            c = started & ~now & member & ~local_ok
+                            if c.any():
+                                ph = np.concatenate([P[c], np.ones((int(c.sum()), 1))], axis=1) @ Hb.T
+                                new[c] = ph[:, :2] / ph[:, 2:3]
+                                anchored |= c
+                                body_used[t] = True
             tracks[t] = new
             # a point that comes back is reported once it has been seen ``confirm`` frames in a row
             visible[t] = now & (visible[t - 1] | (streak >= self.confirm))
@@ -442,7 +504,7 @@ class MotionTracker:
             # match that its carried neighbours agree with moves it there, a candidate the flow, the
             # patch and the colour must confirm from the next step on
             if self.search_every > 0 and t % self.search_every == 0:
-                corr = self._corrections(cur, new, ref, started & ~seen, nbr, scale, W, H)
+                corr = self._corrections(cur, new, ref, started & ~seen & anchored, nbr, scale, W, H)
                 moved = np.all(np.isfinite(corr), axis=1)
                 tracks[t, moved] = new[moved] + corr[moved]
                 candidate[moved] = True
@@ -456,7 +518,7 @@ class MotionTracker:
             bar.close()
         counts["corrected"] = corrected.tolist()
         self.diagnostics = {"camera_homographies": cam_H, "appearance_change": change,
-                            "num_support": int(len(sup)), "counts": counts,
+                            "num_support": int(len(sup)), "counts": counts, "body_frames": int(body_used.sum()),
                             "working_size": list(size), "time_s": time.perf_counter() - t_start}
         out_t, out_v = tracks[:, :n].copy(), visible[:, :n].copy()
         out_t[:, ~ok0] = np.nan

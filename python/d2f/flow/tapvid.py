@@ -18,9 +18,15 @@ native pixels, or ``(256, 256)`` (TAP-Vid's: u scaled by 256/W and v by 256/H) o
 The result says which (``"resolution"``). At 256×256 one 1280×720 native pixel is 0.2 × 0.36 px.
 
 Survival (our addition, issue 13): at the clip's last frame, the share of the queried points the
-tracker calls visible, and the share of those that are on the object — within ``radius_px`` (native
-px, default 8) of the annotated position; a point predicted visible where the annotation says
-occluded counts as not on the object.
+tracker calls visible (``survival``), and the share of those that are on the target — within
+``radius_px`` (native px, default 8) of the annotated position; a point predicted visible where the
+annotation says occluded counts as off target (``on_object``, the strict form). A tracker that is
+right cannot show a point the annotation calls occluded there (the microwaves' queried inner faces
+face the cavity once shut; the drawer's handle is below the image), so two more: ``kept``, the share
+of the points the annotation sees at the end that the tracker shows visible there, and — when the
+annotation outlines the object at the last frame (``object_polygon_last``) — ``in_object``, the
+share of the tracker's visible points inside that outline (on the object, whichever part: not left
+on the background or the hand beside it).
 
 Edge cases: an empty denominator gives NaN (no ground-truth-visible pair: δ and AJ are NaN; no
 evaluated pair: occlusion accuracy is NaN; no point predicted visible at the end: the on-object share
@@ -58,7 +64,8 @@ class Annotation:
     the end but so changed (a jacket unfolded) that none of its frame-0 points can be placed on it;
     ``leaves_view``: whether it leaves the view during the clip; ``method`` and
     ``accuracy_px``: how the positions were placed and their estimated accuracy; ``where``: per point,
-    which part of the object it is on; ``notes``: free text.
+    which part of the object it is on; ``notes``: free text; ``object_polygon_last`` (optional,
+    m×2 [px]): the object's outline at the last frame, by eye (None: not outlined).
     """
 
     clip: str
@@ -78,6 +85,7 @@ class Annotation:
     where: list[str] = field(default_factory=list)
     notes: str = ""
     identifiable_at_end: bool = True
+    object_polygon_last: np.ndarray | None = None
 
     @property
     def num_points(self) -> int:
@@ -155,9 +163,15 @@ class Annotation:
         for k in ("object_in_view_at_end", "leaves_view", "identifiable_at_end"):
             if not isinstance(d.get(k, True), bool):
                 raise ValueError(f"expected {k} true or false, got {d[k]!r}")
+        poly = d.get("object_polygon_last")
+        if poly is not None:
+            if not (isinstance(poly, list) and len(poly) >= 3 and all(_is_uv(uv, W, H) for uv in poly)):
+                raise ValueError(f"expected object_polygon_last as at least 3 [u, v] inside the {W}x{H} image, got {poly!r}")
+            poly = np.asarray(poly, np.float64)
         return cls(str(d["clip"]), str(d["video"]), (W, H), T, np.array(frames), queries, points, visible,
                    str(d["object"]), d["object_in_view_at_end"], d["leaves_view"], str(d["method"]), float(acc),
-                   str(d.get("instruction", "")), where, str(d.get("notes", "")), d.get("identifiable_at_end", True))
+                   str(d.get("instruction", "")), where, str(d.get("notes", "")), d.get("identifiable_at_end", True),
+                   poly)
 
     def to_dict(self) -> dict:
         pts = []
@@ -171,7 +185,9 @@ class Annotation:
                 "instruction": self.instruction, "object_in_view_at_end": self.object_in_view_at_end,
                 "leaves_view": self.leaves_view, "identifiable_at_end": self.identifiable_at_end,
                 "method": self.method, "accuracy_px": self.accuracy_px,
-                "notes": self.notes, "points": pts}
+                "notes": self.notes, "points": pts,
+                **({} if self.object_polygon_last is None
+                   else {"object_polygon_last": [[float(u), float(v)] for u, v in self.object_polygon_last]})}
 
 
 def _is_uv(uv, W: int, H: int) -> bool:
@@ -273,10 +289,12 @@ def tapvid_metrics(tracks: np.ndarray, visible: np.ndarray, annotation: Annotati
 
 
 def survival(tracks: np.ndarray, visible: np.ndarray, annotation: Annotation, *, radius_px: float = 8.0) -> dict:
-    """Survival at the clip's last frame: ``survival`` = visible there / queried; ``on_object`` = the
-    share of those within ``radius_px`` [native px] of the annotated position (annotated occluded:
-    not on the object). Counts ``num_queried``, ``num_visible_last``, ``num_on_object``; the
-    annotation's own ``gt_visible_last`` (points it sees at the end) beside them."""
+    """Survival at the clip's last frame (see the module): ``survival`` = visible there / queried;
+    ``on_object`` = the share of those within ``radius_px`` [native px] of the annotated position
+    (annotated occluded: off target); ``kept`` = of the points the annotation sees there, the share
+    shown visible; ``in_object`` = the share of the visible ones inside ``object_polygon_last`` (NaN
+    without an outline). Counts ``num_queried``, ``num_visible_last``, ``num_on_object``,
+    ``gt_visible_last``, ``num_kept``, ``num_in_object``."""
     tr, vis = _check_pred(tracks, visible, annotation.num_points, annotation.num_frames)
     last = annotation.num_frames - 1
     gv = annotation.visible[-1]
@@ -284,9 +302,22 @@ def survival(tracks: np.ndarray, visible: np.ndarray, annotation: Annotation, *,
     d = np.linalg.norm(tr[last] - annotation.points[-1], axis=1)
     on = pv & gv & (np.nan_to_num(d, nan=np.inf) <= radius_px)
     n = annotation.num_points
+    kept = pv & gv
+    n_in, in_share = 0, float("nan")
+    if annotation.object_polygon_last is not None:
+        import cv2
+
+        poly = annotation.object_polygon_last.astype(np.float32).reshape(-1, 1, 2)
+        inside = np.array([bool(pv[i]) and np.all(np.isfinite(tr[last, i]))
+                           and cv2.pointPolygonTest(poly, (float(tr[last, i, 0]), float(tr[last, i, 1])), False) >= 0
+                           for i in range(n)])
+        n_in = int(inside.sum())
+        in_share = _ratio(n_in, int(pv.sum()))
     return {"survival": _ratio(int(pv.sum()), n), "on_object": _ratio(int(on.sum()), int(pv.sum())),
+            "kept": _ratio(int(kept.sum()), int(gv.sum())), "in_object": in_share,
             "num_queried": n, "num_visible_last": int(pv.sum()), "num_on_object": int(on.sum()),
-            "gt_visible_last": int(gv.sum()), "radius_px": float(radius_px)}
+            "gt_visible_last": int(gv.sum()), "num_kept": int(kept.sum()), "num_in_object": n_in,
+            "radius_px": float(radius_px)}
 
 
 def evaluate(tracks: np.ndarray, visible: np.ndarray, annotation: Annotation, *,
