@@ -198,6 +198,35 @@ def test_on_a_real_generated_clip_better_than_lk_and_nothing_left_behind():
     assert s["gt_visible_last"] == 0 and s["num_visible_last"] == 0, s
 
 
+def test_real_clips_keep_what_stays_in_view_and_leave_nothing_on_the_background():
+    """Issue 13's end-of-clip measure where it can be met (see tapvid's module): the drawer keeps half
+    of what the annotation still sees at its last frame, every visible point inside the drawer's
+    outline; on the Sora microwave the door's dense points (its inner face turns to the cavity as it
+    shuts) are not brought back on the counter or the wall: what is visible at the end is on the door."""
+    if not (FIXTURES / "open_drawer" / "generated.mp4").is_file():
+        pytest.skip(f"{FIXTURES} is absent (../shared/fixtures/real_videos): real-video check skipped")
+    import cv2
+
+    from d2f.flow.inputs import read_video
+    from d2f.flow.tapvid import Annotation, survival
+
+    ann = Annotation.load(DATA / "open_drawer.json")
+    frames, _ = read_video(FIXTURES / ann.video)
+    s = survival(*MotionTracker().track(frames, ann.queries), ann, radius_px=16.0)
+    assert s["kept"] >= 0.5 and s["in_object"] >= 0.9 and s["on_object"] >= 0.9, s
+    ann = Annotation.load(DATA / "close_microwave_sora.json")
+    frames, _ = read_video(FIXTURES / ann.video)
+    mask = np.zeros(frames.shape[1:3], np.uint8)
+    cv2.fillConvexPoly(mask, cv2.convexHull(ann.queries.astype(np.float32)).astype(np.int32), 1)
+    v, u = np.nonzero(mask)
+    pick = np.random.default_rng(0).choice(len(u), 200, replace=False)
+    tracks, vis = MotionTracker().track(frames, np.stack([u[pick], v[pick]], axis=1).astype(float), mask=mask.astype(bool))
+    poly = ann.object_polygon_last.astype(np.float32).reshape(-1, 1, 2)
+    end = np.nonzero(vis[-1])[0]
+    inside = [cv2.pointPolygonTest(poly, (float(tracks[-1, i, 0]), float(tracks[-1, i, 1])), False) >= 0 for i in end]
+    assert vis[0].sum() == 200 and len(end) <= 40 and all(inside), (len(end), sum(inside))
+
+
 def test_the_same_video_tracks_the_same():
     frames, Ms = _video(lambda t: _render((150, 120), 0.0, bar_x=(60 + 8 * (t - 4)) if 4 <= t <= 30 else None), 36)
     q = _truth(Ms, LOCAL)[0]
