@@ -166,9 +166,20 @@ def test_oven_door_stays_where_it_is_left(deg):
     assert abs(np.degrees(world.joint_positions("oven")[j])) < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="known gap (issue 16 part 2): past ~40° the door's outer face turns edge-on "
-                                       "to the task camera and the flow loses it; the robot's plan drifts along the "
-                                       "hinge and the fingers slip (README, 'Intermediate representations')")
+def test_oven_dream_leaves_the_door_open():
+    """The sim dreamer pulls the door to 72° and lets go; the spring-balanced door stays open. The
+    released hand is only drawn: posed kinematically in the physics it shoved the door it had let go of
+    shut again (to 3°), so the dream's last frames showed the oven closing."""
+    from d2f.tasks.dreamer import SimDreamer
+
+    v = SimDreamer("open_oven", 0, frames=20).generate("")
+    assert np.degrees(v.provenance["final_joint_position"]) > 65.0
+
+
+@pytest.mark.xfail(strict=True, reason="known gap (issue 16 part 2): the task camera loses the door's face past "
+                                       "~20°, and no proposed rigid grasp on the handle can follow it past ~50° "
+                                       "(top-down: the wrist and elbow at their limits; front pinch and tilted grasps: "
+                                       "the hand meets the table) — README, 'Open Oven, before and after the door'")
 def test_flow_interface_opens_the_oven(tmp_path):
     """``d2f run --task open_oven`` (flow interface) opens the door ≥ 60° by pulling it: with the door
     spring-balanced, gravity no longer does it."""

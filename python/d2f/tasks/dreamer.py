@@ -417,7 +417,10 @@ class SimDreamer:
             depths.append(view.depth.copy())
             if spec.kind == "cloth":  # the cloth is simulated, dragged by its corner while held
                 advance(t)
-            elif obj is None:  # the part moves on by itself until the next frame
+            elif obj is None:  # the part moves on by itself until the next frame; the released hand is
+                # only drawn: it is posed kinematically and would otherwise shove the part it just let go
+                # of (at the oven's 72° it sat under the door and slammed it shut, to 3°)
+                world.set_body_pose("hand", _pose(np.eye(3), _AWAY))
                 world.step(steps_per_frame)
         frames = np.stack(frames)
         prov = {"generator": "sim", "scene": str(self.scene), "seed": self.seed, "dream_seed": self.dream_seed,

@@ -310,13 +310,17 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # nothing, or pinching an edge: much narrower than the candidate's contact distance) is let
             # go and the next one tried — proprioception, what the robot's own gripper tells it
             options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw)
-            attempts = []
+            attempts, flips = [], []
             for G, pre, q_pre, gi, q_g_planned, trial_plan in options:
                 width = float(grasps.widths[gi])
                 contact = width - 2 * GRASP_CLEARANCE
                 world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
                 driver.move_joints(q_pre)
-                driver.line(pre, G, q_pre, steps=6, duration=1.0)
+                try:
+                    driver.line(pre, G, q_pre, steps=6, duration=1.0)
+                except IkFailure as e:  # this grasp's way in flips the arm (checked before it moves): the next
+                    flips.append({"index": int(gi), "approach": str(e)})
+                    continue
                 g = world.gripper_close(opts.grip_force, 0.6)
                 driver.step(24)
                 felt = float(world.gripper_width)
@@ -326,6 +330,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                 world.gripper_open(min(0.08, width), 0.4)
                 driver.line(G, pre, np.asarray(world.robot_q), steps=6, duration=0.8)
             else:
+                if not attempts:
+                    raise IkFailure(flips[-1]["approach"])
                 last = attempts[-1]
                 raise _Failure("grasp", f"the fingers closed on nothing or on an edge in {len(attempts)} grasp(s) "
                                         f"(width {1000 * last['closed_width_m']:.1f} mm, the object "
@@ -333,6 +339,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             if gi != grasps.chosen:
                 S.grasp.update(index=gi, note="a later grasp in the order: the first had no working plan or did not hold")
             S.grasp.update(pose=G.round(5).tolist(), width_m=round(width, 4), view=grasps.views[gi], attempts=attempts)
+            if flips:
+                S.grasp["approach_flips"] = flips
             S.grasp["closed_width_m"] = round(float(g.width), 4)
             judge.grasped(driver.tcp_world(), S.grasp)
 
