@@ -1,7 +1,8 @@
 """Benchmark of the flow health check (issue 13) on the real generated videos of the fixtures: per
 clip the verdict and each check's severity and value, with the time of tracking (``--tracker``: the
 real-video tracker ``motion``, the offline default, or ``lk``/``dis``), of the check and their sum (issue
-13's target: ≤ 10 s for 192 frames at 1280×720), decoding excluded. The object's frame-0 mask is the convex hull of the hand
+13's target: ≤ 10 s for 192 frames at 1280×720) and the process's CPU time for both (what a busy machine's
+wall clock hides), decoding excluded. The object's frame-0 mask is the convex hull of the hand
 annotation's query points (tests/data/real_videos), dilated by 15 px — a stand-in for the user's box;
 the queries are 400 points sampled in it. *End*: of those, how many are visible at the last frame and,
 where the annotation outlines the object there (``object_polygon_last``), the share of them inside
@@ -43,8 +44,8 @@ def main() -> int:
         return 0
     print(f"# machine: {describe()}")
     print(f"# tracker: {args.tracker}")
-    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | end: visible (in object) | track [s] | health [s] | sum [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| clip | frames | usable | camera_motion | morphing | hallucination | track_survival | motion | end: visible (in object) | track [s] | health [s] | sum [s] | CPU [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for ann_path in sorted((ROOT / "tests" / "data" / "real_videos").glob("*.json")):
         ann = json.loads(ann_path.read_text())
         frames, _ = read_video(VIDEOS / ann["video"])
@@ -55,7 +56,7 @@ def main() -> int:
         v, u = np.nonzero(mask)
         pick = np.random.default_rng(0).choice(len(u), min(400, len(u)), replace=False)
         queries = np.stack([u[pick], v[pick]], axis=1).astype(np.float64)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         tracker = make_tracker(args.tracker)
         if getattr(tracker, "takes_mask", False):
             tracks, vis = tracker.track(frames, queries, mask=mask)
@@ -66,6 +67,7 @@ def main() -> int:
         deformable = any(w in ann["clip"] for w in ("jacket", "pasta"))
         r = assess(frames, tracks, vis, mask, deformable=deformable, **tracker_evidence(tracker))
         t_health = time.perf_counter() - t
+        cpu = time.process_time() - c  # this process's CPU time: what a busy machine's wall hides
         cells = [f"{c.severity} ({c.value:.3g})" if c.value is not None else c.severity for c in r.checks.values()]
         end = vis[-1]
         cell = f"{int(end.sum())}/{len(queries)}"
@@ -75,7 +77,7 @@ def main() -> int:
             cell += f" ({100 * inside / max(int(end.sum()), 1):.0f} %)"
         cells.append(cell)
         print(f"| {ann['clip']} | {len(frames)} | {'yes' if r.usable else 'no'} | " + " | ".join(cells) +
-              f" | {t_track:.2f} | {t_health:.2f} | {t_track + t_health:.2f} |")
+              f" | {t_track:.2f} | {t_health:.2f} | {t_track + t_health:.2f} | {cpu:.2f} |")
     return 0
 
 

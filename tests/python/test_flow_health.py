@@ -76,3 +76,32 @@ def test_a_still_object_and_bad_shapes():
         assess(frames[:1], tracks[:1], np.ones((1, 6), bool), mask)
     with pytest.raises(ValueError, match="mask"):
         assess(frames, tracks, np.ones((5, 6), bool), mask[:10])
+
+
+def _moving_texture(T: int, still_from: int):
+    """A textured 40×40 square sliding 3 px/frame on a flat grey image until ``still_from``, then at
+    rest; queries on it, visible only for the first 10 frames (the tracker lost its face)."""
+    rng = np.random.default_rng(0)
+    tex = rng.integers(0, 255, (40, 40, 3), dtype=np.uint8)
+    frames = np.full((T, 120, 200, 3), 128, np.uint8)
+    x = [20 + 3 * min(t, still_from) for t in range(T)]
+    for t in range(T):
+        frames[t, 40:80, x[t]:x[t] + 40] = tex
+    q = np.stack(np.meshgrid(np.arange(25, 56, 5.0), np.arange(45, 76, 5.0)), axis=-1).reshape(-1, 2)
+    tracks = np.stack([q + [x[t] - 20, 0] for t in range(T)])
+    vis = np.zeros((T, len(q)), bool)
+    vis[:10] = True
+    mask0 = np.zeros((120, 200), bool)
+    mask0[40:80, 20:60] = True
+    return frames, tracks, vis, mask0
+
+
+def test_survival_rejects_a_lost_object_that_moves_on_but_not_one_at_rest():
+    # lost at frame 10 of 40 while it keeps sliding: 30 frames without 6 points while it moves
+    frames, tracks, vis, mask0 = _moving_texture(40, still_from=40)
+    c = assess(frames, tracks, vis, mask0).checks["track_survival"]
+    assert c.severity == "reject" and len(c.frames) == 30, c
+    # the same loss, but the object comes to rest at frame 12: only frames 10-12 count (it moved there)
+    frames, tracks, vis, mask0 = _moving_texture(40, still_from=12)
+    c = assess(frames, tracks, vis, mask0).checks["track_survival"]
+    assert c.severity == "warn" and len(c.frames) == 3 and "27 more while it rests" in c.reason, c

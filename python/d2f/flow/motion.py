@@ -478,7 +478,9 @@ class MotionTracker:
                 S = now & started
                 if S.sum() >= 8:
                     thr = 2.0 + 0.01 * obj_size
-                    Hb, inl = cv2.findHomography(P[S].astype(np.float64), new[S], cv2.RANSAC, thr)
+                    # 100 samples find a body of ≥ 60 % inliers with probability 1 − (1 − 0.6⁴)¹⁰⁰ > 0.9999;
+                    # more only burn time on a deforming object (RANSAC's default is 2,000)
+                    Hb, inl = cv2.findHomography(P[S].astype(np.float64), new[S], cv2.RANSAC, thr, maxIters=100)
                     if Hb is not None and np.all(np.isfinite(Hb)):
                         inl = inl.ravel().astype(bool)
                         member[np.nonzero(S)[0]] = inl
