@@ -143,6 +143,9 @@ def test_scripted_opening_succeeds_and_pays():
 
     env = DoorEnv("franka_panda", "state", horizon=50)
     env.reset(seed=0)
+    q_away = np.array([1.2, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])  # the arm turned aside: the opening panel sweeps its start
+    env.core.world.set_robot_q(q_away)
+    env.core.world.set_robot_targets(q_away)
     env.core.world.set_joint_positions("door", np.array([0.0, 0.5]))  # the handle turned: unlatched
     env.core.world.set_joint_positions("door", np.array([0.35, 0.5]))
     _, r, _, _, info = env.step(np.zeros(7, np.float32))
@@ -184,3 +187,4 @@ def test_the_reference_flow_reads_simulator_truth_only_as_dreamer_and_user():
     with enforce():  # every truth accessor outside an open role raises
         ref = reference_flow(0, frames=12, num_points=32)
     assert ref.points.shape == (12, 32, 3) and "the user's click" in ref.provenance["click"]
+

@@ -798,9 +798,37 @@ struct World::Impl {
     pending.clear();
   }
 
+  // Hard joint limits for the scene's articulations. Bullet's btMultiBodyJointLimitConstraint is a soft
+  // row: once a joint is deeper past its limit than the solver's split-impulse threshold (0.04) the
+  // multibody solver drops its positional term (m_rhsPenetration is ignored), and a light link pushed by
+  // a robot's motors (Open Door's 0.3 kg lever under an 87 N m arm) is then driven through the limit
+  // (1.9 rad and, with Spot, a full turn on a 1.57 rad lever). So a joint more than kLimitSlack past a
+  // limit is put back at limit + kLimitSlack with its outward velocity removed; within the slack the
+  // constraint's own positional term pulls it back, so ordinary contact with a limit is unchanged.
+  static constexpr double kLimitSlack = 0.02;  // [rad] or [m]
+  void enforce_limits() {
+    for (auto& a : arts) {
+      bool moved = false;
+      for (const auto& j : a.joints) {
+        const double q = a.mb->getJointPos(j.link), qd = a.mb->getJointVel(j.link);
+        if (q > j.spec.upper + kLimitSlack) {
+          a.mb->setJointPos(j.link, j.spec.upper + kLimitSlack);
+          if (qd > 0) a.mb->setJointVel(j.link, 0.0);
+          moved = true;
+        } else if (q < j.spec.lower - kLimitSlack) {
+          a.mb->setJointPos(j.link, j.spec.lower - kLimitSlack);
+          if (qd < 0) a.mb->setJointVel(j.link, 0.0);
+          moved = true;
+        }
+      }
+      if (moved) update_kinematics(*a.mb);
+    }
+  }
+
   void step_once() {
     pre_step();
     world->stepSimulation(scene.physics.timestep, 0, scene.physics.timestep);
+    enforce_limits();
     ++steps;
     time = steps * scene.physics.timestep;
   }

@@ -332,13 +332,26 @@ TEST(SimPhysics, TheDoorOpensOnlyAfterTheHandleIsTurned) {
   const int n = static_cast<int>(1.5 / w.timestep());
   for (int i = 0; i < n; ++i) {
     const Pose H = w.link_pose("door", "handle");
-    w.apply_force("door", "handle", Eigen::Vector3d(0, 0, -6.0), H.block<3, 3>(0, 0) * Eigen::Vector3d(-0.005, 0.08, 0) + position(H));
+    w.apply_force("door", "handle", Eigen::Vector3d(0, 0, -10.0), H.block<3, 3>(0, 0) * Eigen::Vector3d(-0.10, 0.125, 0) + position(H));  // at the lever's tip
     if (i > n / 3) w.apply_force("door", "handle", 8.0 * out, position(H));
     w.step(1);
   }
   EXPECT_GT(w.joint_positions("door")[1], 0.35) << "handle not turned";
   EXPECT_GT(w.joint_positions("door")[0], 17.0 * M_PI / 180) << w.success().message;
   EXPECT_TRUE(w.success().success) << w.success().message;
+}
+
+TEST(SimPhysics, AHardPushDoesNotDriveAJointPastItsLimit) {
+  // Bullet's multibody limit row drops its positional term once deeper than the split-impulse threshold;
+  // the World puts a joint back within 0.02 of its limit (world.cpp, enforce_limits).
+  World w = load_world("open_door", 0);
+  for (int i = 0; i < static_cast<int>(1.0 / w.timestep()); ++i) {
+    const Pose H = w.link_pose("door", "handle");
+    w.apply_force("door", "handle", Eigen::Vector3d(0, 0, -300.0), H.block<3, 3>(0, 0) * Eigen::Vector3d(-0.10, 0.125, 0) + position(H));
+    w.step(1);
+    ASSERT_LE(w.joint_positions("door")[1], 1.57 + 0.02 + 1e-9) << "step " << i;
+  }
+  EXPECT_GT(w.joint_positions("door")[1], 1.5);  // pressed all the way, onto the limit
 }
 
 TEST(SimPhysics, SameSeedAndActionsGiveBitIdenticalStates) {

@@ -50,7 +50,7 @@ struct DoorEnvOptions {
   double damping = 0.05;          ///< λ of the damped least squares
   double grasp_force = 40.0;      ///< finger force while the gripper action is > 0 [N]
   int solver_iterations = 20;     ///< Bullet solver iterations (0: the scene's)
-  Eigen::Vector3d handle_point = Eigen::Vector3d(-0.005, 0.05, 0.0);  ///< the handle's grip point in its link frame [m]
+  Eigen::Vector3d handle_point = Eigen::Vector3d(-0.10, 0.125, 0.0);  ///< the handle's grip point in its link frame [m] (robosuite door_lock.xml's door_handle site: near the lever's tip)
 };
 
 /// Result of one `DoorEnv::step`.
