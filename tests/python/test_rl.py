@@ -188,3 +188,19 @@ def test_the_reference_flow_reads_simulator_truth_only_as_dreamer_and_user():
         ref = reference_flow(0, frames=12, num_points=32)
     assert ref.points.shape == (12, 32, 3) and "the user's click" in ref.provenance["click"]
 
+
+@pytest.mark.parametrize("name", list(EMBODIMENTS))
+def test_scripted_opener_opens_the_door_with_every_body(name, reference):
+    """Each body can solve the task as built: the hand-written opener (d2f.rl.scripted: in front of the
+    lever, grasp, turn it down past the latch, pull along the hinge's arc) opens the door through
+    DoorEnv's action space alone, and both rewards rise to their completion values on the way."""
+    from d2f.rl.scripted import run_scripted
+
+    state = run_scripted(name, "state", seed=0)
+    assert state["success"] and state["steps_to_success"] < 150, state["steps_to_success"]
+    assert state["rewards"][0] < 0.2 and state["rewards"].max() == 1.0  # the state reward's completion: 1.0 once open
+    assert state["max_handle"] <= 1.57 + 0.021  # the lever's hard limit holds under the arm's push
+    flow = run_scripted(name, "flow", seed=0, flow=reference)
+    assert flow["success"] and flow["max_hinge"] > 0.3
+    assert flow["r_particle"][0] < 0.1 and flow["r_particle"].max() == pytest.approx(0.75)  # t* = t_end: the video's end
+    assert flow["rewards"][0] < 0.15 and flow["rewards"].max() > 0.75

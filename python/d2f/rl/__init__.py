@@ -8,6 +8,7 @@ as a reward"; appendix "Open Door Reinforcement Learning Details"; issue 15).
   `d2f.flow`, in the door frame.
 - `DoorEnv` — Open Door as a Gymnasium environment on the Bullet engine (needs d2f[rl]).
 - `EMBODIMENTS` — the Franka Panda, Spot Arm (planar floating base) and GR1 (right arm and hand).
+- `d2f.rl.scripted` — a hand-written opener for every embodiment (proof each body can open the door).
 """
 
 from d2f.rl.embodiments import EMBODIMENTS, Embodiment, embodiment
