@@ -1,7 +1,9 @@
 """The CI smoke training of d2f rl (issue 15): SAC with the paper's hyperparameters on the Franka with
 the 3D-object-flow reward, 1,500 environment steps of 50-step episodes through `d2f rl train`, then
 `d2f rl eval`. It must learn something: the episode returns rise, and the trained deterministic policy
-earns more than standing still on doors it never saw. Never the full runs (README)."""
+earns more than standing still on doors it never saw. Spot (flow) and GR1 (state) get a shorter run
+through the same path that checks the log, the sidecar and that the policy moves the body. Never the
+full runs (README)."""
 
 import csv
 import json
@@ -60,3 +62,36 @@ def test_smoke_training_learns_something(tmp_path):
                                                                          "episodes": 2}
     assert 0 <= res["successes"] <= 2 and np.isfinite(res["mean_hinge_deg"])
     assert (ev / "rollout.mp4").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("name,reward", [("spot_arm", "flow"), ("gr1_arm", "state")])
+def test_short_training_of_spot_and_gr1(name, reward, tmp_path):
+    """Spot (floating base) and GR1 through the same training path, kept short for CI (≈ 10 s each
+    here; the Franka's smoke above is the one that must learn): 400 steps of 40-step episodes, 200 SAC
+    updates. Asserts the log (10 finished episodes, finite returns), the sidecar, that the trained
+    deterministic policy moves the TCP on an unseen door, and that it refuses another embodiment."""
+    from d2f.rl import reference_flow
+    from d2f.rl.train import EVAL_SEED_BASE, load_policy, make_env, train
+
+    flow = reference_flow(0, frames=40, num_points=96).save(tmp_path / "ref.npz") if reward == "flow" else None
+    meta = train(name, reward, 400, 0, tmp_path, flow=flow, horizon=40, progress=False, learning_starts=200,
+                 command="test")
+    rows = list(csv.DictReader(open(tmp_path / "progress.csv")))
+    assert len(rows) == 10 and all(int(r["length"]) == 40 for r in rows)
+    assert np.isfinite([float(r["return"]) for r in rows]).all()
+    assert meta["steps"] == 400 and meta["embodiment"] == name and meta["complete"]
+    model, _ = load_policy(tmp_path, name)
+    env = make_env(name, reward, flow=flow, horizon=40)
+    moved = []
+    for act in (lambda o: np.zeros(7, np.float32), lambda o: model.predict(o, deterministic=True)[0]):
+        obs, _ = env.reset(options={"door_seed": EVAL_SEED_BASE})
+        ee0 = np.asarray(env.core.ee_pose())[:3, 3]
+        for _ in range(20):
+            a = act(obs)
+            assert a.shape == (7,) and np.isfinite(a).all()
+            obs, r, *_ = env.step(a)
+            assert np.isfinite(r)
+        moved.append(np.linalg.norm(np.asarray(env.core.ee_pose())[:3, 3] - ee0))
+    assert moved[1] > moved[0] + 0.002, moved  # the policy's actions move the TCP (standing still does not)
+    with pytest.raises(ValueError, match=f"trained for the embodiment '{name}', not 'franka_panda'"):
+        load_policy(tmp_path, "franka_panda")
