@@ -204,3 +204,17 @@ def test_scripted_opener_opens_the_door_with_every_body(name, reference):
     assert flow["success"] and flow["max_hinge"] > 0.3
     assert flow["r_particle"][0] < 0.1 and flow["r_particle"].max() == pytest.approx(0.75)  # t* = t_end: the video's end
     assert flow["rewards"][0] < 0.15 and flow["rewards"].max() > 0.75
+
+
+def test_env_bad_input(tmp_path):
+    """The library's side of the issue's bad input: an unknown embodiment, a flow for another scene."""
+    from d2f.rl import DoorEnv
+
+    with pytest.raises(ValueError, match="unknown embodiment 'atlas'; expected one of franka_panda, spot_arm, gr1_arm"):
+        DoorEnv("atlas", "state")
+    oven = tmp_path / "oven.npz"
+    ReferenceFlow(np.zeros((3, 2, 3)), np.ones((3, 2), bool), 3, "open_oven").save(oven)
+    with pytest.raises(ValueError, match="for the scene 'open_oven', not 'open_door'"):
+        DoorEnv("franka_panda", "flow", flow=oven)
+    with pytest.raises(ValueError, match="expected reward 'state', 'flow' or None"):
+        DoorEnv("franka_panda", "sparse")
