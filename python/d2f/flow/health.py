@@ -27,9 +27,9 @@ these and returns a :class:`HealthReport` (``usable`` and one check per cause, e
 - ``track_survival`` — the share of the queried points still visible at the last frame (a warning
   only: the object may leave the view or end under the hand), and the longest run of frames with
   fewer than 6 visible (NovaPlan: under 6 points the object flow is unreliable; half the video or
-  more rejects), not counting its frames where the scene is still (fewer than 2 % of the pixels
-  change by 10 grey levels from the frame before: the object has come to rest — a door shut with its
-  tracked face turned to the cavity — and its last visible state stands).
+  more rejects), not counting its frames where the scene is still (fewer pixels than a tenth of the
+  object's frame-0 area change by 10 grey levels from the frame before: the object has come to rest
+  — a door shut with its tracked face turned to the cavity — and its last visible state stands).
 - ``motion`` — the object moves at all: some track moves ≥ 1 px per frame on average.
 
 Everything runs at a reduced resolution (long side ``work_px``) for speed.
@@ -165,7 +165,7 @@ def assess(frames: np.ndarray, tracks: np.ndarray, visible: np.ndarray, mask0: n
               "morphing": _morphing(small, tr, visible, size, deformable, _window_change(appearance_change, T)),
               "hallucination": _hallucination(coarse, tr * g, visible, mc, float(np.sqrt(area_c)), area_c,
                                               kernel=max(3, int(round(5 * g)) | 1)),
-              "track_survival": _survival(visible, small),
+              "track_survival": _survival(visible, small, area),
               "motion": _motion(tracks, visible)}
     return HealthReport(checks)
 
@@ -377,22 +377,23 @@ def _came_in(new: np.ndarray, R: np.ndarray, first: int) -> bool:
     return bool(before.size and before.mean(axis=1).max() >= 0.3)
 
 
-def _resting(small, frames_idx) -> np.ndarray:
-    """Per frame of ``frames_idx``: whether the scene is still — fewer than 2 % of the image's pixels
-    change by more than 10 grey levels from the frame before (Physics-IQ's motion-mask threshold).
-    The whole image, not the object's region: a lost object that moves on leaves any region it was
-    last seen in, and a hand still at work moves too; only a scene where nothing moves is at rest."""
+def _resting(small, frames_idx, area: float) -> np.ndarray:
+    """Per frame of ``frames_idx``: whether the scene is still — fewer pixels than a tenth of the
+    object's frame-0 area (``area``, working px) change by more than 10 grey levels from the frame
+    before (Physics-IQ's motion-mask threshold). The whole image, not the object's region: a lost
+    object that moves on leaves any region it was last seen in, and a hand still at work moves too;
+    only a scene where nothing object-sized moves is at rest."""
     out = np.zeros(len(frames_idx), bool)
     for i, t in enumerate(frames_idx):
         if t == 0:
             continue
         cur = cv2.cvtColor(small[t], cv2.COLOR_RGB2GRAY)
         prev = cv2.cvtColor(small[t - 1], cv2.COLOR_RGB2GRAY)
-        out[i] = (cv2.absdiff(cur, prev) > 10).mean() < 0.02
+        out[i] = int(np.count_nonzero(cv2.absdiff(cur, prev) > 10)) < 0.1 * area
     return out
 
 
-def _survival(visible, small=None) -> HealthCheck:
+def _survival(visible, small=None, area: float = 0.0) -> HealthCheck:
     T, n = visible.shape
     ew, er = THRESHOLDS["survival_end"]
     rw, rr = THRESHOLDS["survival_run"]
@@ -400,7 +401,7 @@ def _survival(visible, small=None) -> HealthCheck:
     run = _runs(visible.sum(axis=1) < MIN_POINTS)
     # NovaPlan's rule is about an object being moved: frames of the run where nothing in the scene
     # moves (the object has come to rest: a door shut with its tracked face turned away) do not count
-    rest = _resting(small, run) if small is not None else np.zeros(len(run), bool)
+    rest = _resting(small, run, area) if small is not None else np.zeros(len(run), bool)
     run = [t for t, r in zip(run, rest) if not r]
     share = len(run) / T
     sev_end = "warn" if end < ew else "ok"

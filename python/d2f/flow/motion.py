@@ -31,16 +31,15 @@ seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame
    reported only after ``confirm`` frames seen in a row. A seen point moves with the
    flow; any other is carried by the model and reported occluded (TAP-Vid's convention: an occluded
    point's position is the tracker's estimate). The reference patch is the last seen one.
-5. **The body.** With ``body_share`` (default 0.6; None: off), a RANSAC homography from the frame-0
-   positions of the points seen at t to their positions at t: when at least that share of them (and
-   8) are its inliers — the object moves as one plane-like body — a carried point that was an inlier
-   when last seen, and whose local model has no seen neighbours left, is put where it maps the
-   point's frame-0 position instead of where the chained fallback drifts to (anchored at frame 0: no
-   drift accumulates while a whole region is carried through blur or under the hand). The issue's
-   "object-level motion model that carries lost points"; a deforming or articulated object fails the
-   share and keeps the chained model. Where the local model has seen neighbours it stays (it also
-   follows what a plane does not: on the simulated box the body everywhere costs 0.4 mm in rigid
-   mode). On the fixture clips δ_avg 74.3 → 75.0, AJ 56.1 → 56.3 (bench/real_videos.py).
+5. **The body** (an option, off by default). With ``body_share`` (e.g. 0.6), a RANSAC homography
+   from the frame-0 positions of the points seen at t to their positions at t: when at least that
+   share of them (and 8) are its inliers, a carried point that was an inlier when last seen, and
+   whose local model has no seen neighbours left, is put where it maps the point's frame-0 position
+   (anchored at frame 0: no drift accumulates while a whole region is carried). On the fixture clips
+   it helps a little (δ_avg 74.2 → 75.0, AJ 55.9 → 56.8, the drawer keeps 3 of its 4 end points
+   instead of 2; bench/real_videos.py), but on the simulated bread it moves a few re-found points by
+   5 px (1–2 cm in 3D) and a marginal oracle run (Bread in Bowl, seed 0) then loses the bread: a
+   plane's homography misplaces points of a turning 3D body. Off until that is understood.
 6. **Re-acquisition.** Every ``search_every`` frames each carried point searches its reference patch
    within ``search_px`` of the model's estimate (``cv2.matchTemplate``, normalised correlation); a
    match ≥ ``ncc_reacquire`` that the matches of its carried neighbours agree with (``agree_px``)
@@ -138,7 +137,7 @@ class MotionTracker:
                  colour_de: float = 18.0, confirm: int = 3, hand_mask: bool = True, background: int = 150,
                  flow: str = "lk", lk_win: int = 15, carry_share: float = 0.2, ncc_renew: float = 0.0,
                  max_search: int = 256, colour_drift: float = 1.5,
-                 body_share: float | None = 0.6, anchor_px: float | None = 1.0):
+                 body_share: float | None = None, anchor_px: float | None = 1.0):
         if flow not in ("lk", "dis"):
             raise ValueError(f"expected flow 'lk' or 'dis', got {flow!r}")
         self.flow, self.lk_win, self.carry_share, self.ncc_renew = flow, int(lk_win), float(carry_share), float(ncc_renew)
