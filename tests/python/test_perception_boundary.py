@@ -83,12 +83,7 @@ def test_click_errors_name_the_problem():
         DepthRegion(obs.depth, obs.camera, box=(900, 900, 950, 950)).localize(obs.rgb)
 
 
-@pytest.mark.parametrize("task", ["bread_in_bowl",
-                                  pytest.param("open_oven", marks=pytest.mark.xfail(
-                                      strict=True, reason="known gap (issue 16 part 2): the spring-balanced door is "
-                                      "not opened past 60 deg by any interface (README, 'Open Oven, before and after "
-                                      "the door'); failed since the door changed, with or without the displacement")),
-                                  "open_drawer"])
+@pytest.mark.parametrize("task", ["bread_in_bowl", "open_oven", "open_drawer"])
 def test_every_task_on_the_displaced_base_scene(task):
     """The robot's base moved 0.3 m, -0.2 m, 0.1 m and turned 30 deg in the world, everything with it."""
     from pathlib import Path
