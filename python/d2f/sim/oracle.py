@@ -124,13 +124,14 @@ class SimOracle:
         finally:
             w.set_visible("robot", True)
 
-    def click(self, name: str, camera: str | None = None) -> tuple[int, int]:
-        """The user's click, as a stand-in: the pixel of the object's visible region farthest from its
-        border (its visible centre). Nothing else of the mask leaves the oracle."""
+    def click(self, name: str, camera: str | None = None, link: str | None = None, view=None) -> tuple[int, int]:
+        """The user's click, as a stand-in: the pixel of the object's (or one link's) visible region
+        farthest from its border (its visible centre), in ``camera``'s view or a given ``view``.
+        Nothing else of the mask leaves the oracle."""
         import cv2
 
         with self.role("user"):
-            m = self.mask(name, camera)
+            m = self.mask(name, camera, link=link, view=view)
         if not m.any():
             raise ValueError(f"the {name} is not in the camera's view: nowhere to click")
         dist = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
