@@ -384,12 +384,14 @@ def _resting(small, frames_idx, area: float) -> np.ndarray:
     object that moves on leaves any region it was last seen in, and a hand still at work moves too;
     only a scene where nothing object-sized moves is at rest."""
     out = np.zeros(len(frames_idx), bool)
+    prev = None  # the run's frames are consecutive: each is converted once
     for i, t in enumerate(frames_idx):
-        if t == 0:
-            continue
         cur = cv2.cvtColor(small[t], cv2.COLOR_RGB2GRAY)
-        prev = cv2.cvtColor(small[t - 1], cv2.COLOR_RGB2GRAY)
-        out[i] = int(np.count_nonzero(cv2.absdiff(cur, prev) > 10)) < 0.1 * area
+        if t > 0:
+            if prev is None:
+                prev = cv2.cvtColor(small[t - 1], cv2.COLOR_RGB2GRAY)
+            out[i] = int(np.count_nonzero(cv2.absdiff(cur, prev) > 10)) < 0.1 * area
+        prev = cur
     return out
 
 
