@@ -92,6 +92,30 @@ def test_grasp_window_ends_when_the_hand_lets_go():
     assert start == 5 and 12 <= end <= 16
 
 
+
+def test_the_plan_ends_at_the_flows_last_seen_frame():
+    # a door turned away from the camera: its last frames show none of its points; planned through,
+    # they left the wrist to the optimiser's other costs (an open-oven run flipped it there)
+    from d2f.pipeline.plan import followed_share, seen_prefix
+
+    T, n = 12, 5
+    pts = np.random.default_rng(0).normal(size=(T, n, 3))
+    vis = np.ones((T, n), bool)
+    vis[8:] = False
+    vis[5] = False  # a gap inside the flow stays (the plan moves smoothly across it)
+    p, v = seen_prefix(pts, vis)
+    assert p.shape == (8, n, 3) and v.shape == (8, n) and not v[5].any()
+    np.testing.assert_array_equal(p, pts[:8])
+    p, v = seen_prefix(pts, np.zeros((T, n), bool))
+    assert len(p) == 1  # frame 0 alone: the caller's no-visible-point check says why
+
+    class _Plan:
+        metadata = {"flow_frames": 6}
+
+    assert followed_share(_Plan(), 8) == 0.75
+    _Plan.metadata = {}
+    assert followed_share(_Plan(), 8) == 1.0
+
 def test_a_flow_without_visible_points_fails_honestly(tmp_path, monkeypatch):
     from d2f.flow import motion, track
 

@@ -96,6 +96,21 @@ def plan_flow(robot, q0, points, visible, steps: int, joint_plan: dict, **option
 PREFIX_FRACTIONS = (1.0, 0.8, 0.65, 0.5, 0.35)
 
 
+def seen_prefix(points: np.ndarray, visible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The flow up to its last frame with a visible point. Frames after it hold nothing to follow (the
+    part's tracks all lost or rejected: a door turned away from the camera); planned through, they
+    leave the arm to the optimiser's other costs, which turn the wrist at will (paper Sec. III-C: the
+    flow cost is what the end effector follows)."""
+    seen = np.nonzero(np.asarray(visible).any(axis=1))[0]
+    end = int(seen[-1]) + 1 if len(seen) else 1
+    return points[:end], visible[:end]
+
+
+def followed_share(plan, frames: int) -> float:
+    """The share of ``frames`` flow frames a `plan_longest` plan follows (its prefix's length)."""
+    return float(plan.metadata.get("flow_frames", frames)) / max(1, int(frames))
+
+
 def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, max_error_m: float = 0.015,
                  min_frames: int = 4, planner=None, **options):
     """`plan_flow` over the longest prefix of the flow the arm can follow: the whole flow first, then

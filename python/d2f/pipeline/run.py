@@ -63,11 +63,12 @@ class GraspPlan:
 
 def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float = 0.3, max_evaluations: int | None = None):
     """The first grasp in ``grasps.order`` (either finger order) whose pre-grasp and grasp have IK
-    solutions from ``q0`` and whose flow-following plan is ``ok``; else the best failed attempt.
+    solutions from ``q0`` and whose flow-following plan is ``ok`` over the whole flow; else the best
+    attempt (``ok`` first, then the most of the flow followed, then the point error).
     Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when no grasp
     in the order is reachable."""
     from d2f.pipeline.grasp import flipped
-    from d2f.pipeline.plan import grasp_window, hand_contact_frame, plan_longest, rigid_inliers
+    from d2f.pipeline.plan import followed_share, grasp_window, hand_contact_frame, plan_longest, rigid_inliers, seen_prefix
 
     t_hand = grasps.info.get("timestep")
     if t_hand is None:
@@ -75,7 +76,7 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     fvis = rigid_inliers(flow.points, flow.visible)
     t0, t1 = grasp_window(flow.points, fvis, None, t_hand)
     keep = np.r_[0, np.arange(max(t0, 1), t1)]
-    points, visible = flow.points[keep], fvis[keep]
+    points, visible = seen_prefix(flow.points[keep], fvis[keep])  # nothing to follow after the last seen frame
     jp = {"velocity_scale": speed, "acceleration_scale": speed}
     kw = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
     best = None
@@ -94,10 +95,11 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
             except ValueError:
                 continue
             err = float(np.nanmean(p.optimisation["mean_point_error"]))
-            cost = (0.0 if p.success else 100.0) + err
+            share = followed_share(p, len(points))
+            cost = (0.0 if p.success else 100.0) + err + 0.1 * (1.0 - share)  # the whole flow followed first
             if best is None or cost < best[0]:
                 best = (cost, GraspPlan(p, int(gi), np.asarray(r_pre.q), np.asarray(r_g.q), (int(t0), int(t1))))
-            if p.success and err < 0.01:
+            if p.success and err < 0.01 and share == 1.0:
                 break
         else:
             continue

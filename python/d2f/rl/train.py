@@ -149,6 +149,9 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
 
     model = sb3.SAC("MlpPolicy", env, seed=seed, verbose=0, device="cpu", learning_starts=learning_starts,
                     **SAC_HYPERPARAMETERS)
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(None, []))  # progress.csv is the log; SB3's default makes an empty /tmp/SB3-* folder per run
     model.learn(total_timesteps=int(steps), callback=_Log())
     return save(model)
 

@@ -28,7 +28,8 @@ import numpy as np
 
 from d2f._json import write_json_atomic
 from d2f.pipeline.grasp import flipped
-from d2f.pipeline.plan import INTERFACES, grasp_window, hand_contact_frame, plan_flow, plan_longest, rigid_inliers
+from d2f.pipeline.plan import (INTERFACES, followed_share, grasp_window, hand_contact_frame, plan_flow, plan_longest,
+                              rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
 
@@ -296,7 +297,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             t0, t1 = grasp_window(flow.points, fvis, flow.thumb if opts.oracle else None, t_hand)
             region_points, region_vis = flow.points, fvis
         keep = np.r_[0, np.arange(max(t0, 1), t1)]
-        points, visible = region_points[keep], region_vis[keep]  # robot base frame (the camera's calibration)
+        points, visible = seen_prefix(region_points[keep], region_vis[keep])  # robot base frame (the camera's calibration)
         S.flow_window = {"frames": [int(t0), int(t1)], "of": int(flow.num_frames)}
         kw = {"algorithm": opts.optimizer}
         if opts.max_evaluations is not None:
@@ -613,20 +614,24 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
                 try:
                     trial, _ = plan_longest(robot, q_g, points, visible, opts.steps, jp, **kw)
                     plan_ok, err = trial.success, float(np.nanmean(trial.optimisation["mean_point_error"]))
+                    share = followed_share(trial, len(points))
                 except ValueError:
-                    trial, plan_ok, err = None, False, np.inf
-                cost = (0.0 if plan_ok else 100.0) + err + 0.01 * float(np.abs(q_pre - q_home).sum())
+                    trial, plan_ok, err, share = None, False, np.inf, 0.0
+                # a plan that follows more of the flow first (10 cm of point error per flow not followed)
+                cost = (0.0 if plan_ok else 100.0) + err + 0.1 * (1.0 - share) + 0.01 * float(np.abs(q_pre - q_home).sum())
                 if gi not in found or cost < found[gi][0]:
                     found[gi] = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
-                if plan_ok and err < 0.01:
+                if plan_ok and err < 0.01 and share == 1.0:
                     done = True
                     break
             if done:
                 break
     if not found:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
-    # the order's first grasp with a working plan (within 1 cm of the flow) first, then the others by cost
+    # the grasps with a working plan (within 1 cm of the flow), those following the most of the flow
+    # first and in the order among equals, then the others by cost
     good = [found[gi] for gi in grasps.order if gi in found and found[gi][0] < 1.0]
+    good.sort(key=lambda f: -followed_share(f[6], len(points)))
     rest = sorted((f for f in found.values() if f[0] >= 1.0), key=lambda f: f[0])
     return [f[1:] for f in (good + rest)][:3]
 
