@@ -93,5 +93,20 @@ def test_short_training_of_spot_and_gr1(name, reward, tmp_path):
             assert np.isfinite(r)
         moved.append(np.linalg.norm(np.asarray(env.core.ee_pose())[:3, 3] - ee0))
     assert moved[1] > moved[0] + 0.002, moved  # the policy's actions move the TCP (standing still does not)
+    # the shipped form (actor.npz, numpy) acts as SB3's deterministic policy does
+    import stable_baselines3 as sb3
+
+    from d2f.rl.policy import ActorPolicy
+
+    assert type(model) is ActorPolicy and (tmp_path / "actor.npz").stat().st_size < 400_000
+    full = sb3.SAC.load(str(tmp_path / "policy.zip"), device="cpu")
+    obs = np.random.default_rng(1).normal(size=(20, env.observation_space.shape[0])).astype(np.float32)
+    for o in obs:
+        np.testing.assert_allclose(model.predict(o)[0], full.predict(o, deterministic=True)[0], atol=2e-5)
+    with pytest.raises(ValueError, match="expected an observation of"):
+        model.predict(obs[0][:-1])
+    (tmp_path / "bad.npz").write_bytes(b"not an npz")
+    with pytest.raises(ValueError, match="not a d2f actor file"):
+        ActorPolicy.load(tmp_path / "bad.npz")
     with pytest.raises(ValueError, match=f"trained for the embodiment '{name}', not 'franka_panda'"):
         load_policy(tmp_path, "franka_panda")

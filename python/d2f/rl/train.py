@@ -2,7 +2,8 @@
 Hyperparameters"): stable-baselines3's SAC with lr 3e-4, γ 0.99, batch 256, buffer 10⁶, τ 0.005,
 target update every step, two hidden layers of 256; one gradient step per environment step.
 
-`train` writes DIR/policy.zip, DIR/policy.json (the command, seed, reward, embodiment, steps, wall
+`train` writes DIR/actor.npz (the deterministic policy, `d2f.rl.policy`), DIR/policy.zip (SB3's
+whole model, to go on training), DIR/policy.json (the command, seed, reward, embodiment, steps, wall
 time and library versions), DIR/progress.csv (one row per episode: return, success, the hinge's
 largest angle, the success rate over the last 10 episodes) and, for the flow reward, the reference
 flow it used (DIR/reference_flow.npz). `evaluate` rolls a policy out on door poses that training never
@@ -75,6 +76,7 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
     from stable_baselines3.common.callbacks import BaseCallback
 
     from d2f.rl.embodiments import embodiment as _embodiment
+    from d2f.rl.policy import ACTOR_FILE, export_actor
 
     _embodiment(embodiment)
     if reward not in ("flow", "state"):
@@ -139,6 +141,7 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
 
         with atomic_path(out / "policy.zip") as tmp:  # written whole, then renamed: no half-written policy
             model.save(str(tmp))
+        export_actor(model, out / ACTOR_FILE)  # what evaluation reads and a shipped policy holds
         meta = {"embodiment": embodiment, "reward": reward, "steps": int(model.num_timesteps), "seed": int(seed),
                 "horizon": int(horizon), "learning_starts": int(learning_starts), "hyperparameters": SAC_HYPERPARAMETERS,
                 "command": command or " ".join(sys.argv), "wall_s": round(time.perf_counter() - t0, 1),
@@ -157,16 +160,21 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
 
 
 def load_policy(policy: str | Path, embodiment: str):
-    """The SAC model in DIR (policy.zip + policy.json); ValueError if it is missing or was trained for
+    """(the policy, its sidecar) of DIR: policy.json and the actor (actor.npz, `d2f.rl.policy.ActorPolicy`;
+    a folder from before it: SB3's policy.zip); ValueError if they are missing or it was trained for
     another embodiment."""
-    sb3 = require("stable_baselines3", "rl", "d2f rl eval")
+    from d2f.rl.policy import ACTOR_FILE, ActorPolicy
+
     d = Path(policy)
-    meta_file, zip_file = d / "policy.json", d / "policy.zip"
-    if not meta_file.is_file() or not zip_file.is_file():
-        raise ValueError(f"{d} is not a policy folder (expected policy.zip and policy.json from d2f rl train)")
+    meta_file, actor_file, zip_file = d / "policy.json", d / ACTOR_FILE, d / "policy.zip"
+    if not meta_file.is_file() or not (actor_file.is_file() or zip_file.is_file()):
+        raise ValueError(f"{d} is not a policy folder (expected policy.json and {ACTOR_FILE} from d2f rl train)")
     meta = json.loads(meta_file.read_text())
     if meta.get("embodiment") != embodiment:
         raise ValueError(f"the policy in {d} was trained for the embodiment {meta.get('embodiment')!r}, not {embodiment!r}")
+    if actor_file.is_file():
+        return ActorPolicy.load(actor_file), meta
+    sb3 = require("stable_baselines3", "rl", "d2f rl eval")
     return sb3.SAC.load(str(zip_file), device="cpu"), meta
 
 

@@ -1,0 +1,81 @@
+"""`ActorPolicy`: a trained SAC policy's deterministic action, in numpy, from the actor's weights alone.
+
+SAC's deterministic action is tanh(μ(MLP(obs))) (stable-baselines3's ``SACPolicy`` with
+``deterministic=True``; the door's action space is [−1, 1]⁷, so no rescaling follows). What a policy
+folder ships is that network: ``actor.npz`` (the ReLU MLP's layers and μ, float32, ≈ 0.3 MB for
+2 × 256) beside ``policy.json`` — not SB3's ``policy.zip`` (≈ 3.5 MB: two critics, their targets
+and every optimiser state, needed only to go on training). Evaluating with it needs neither torch
+nor stable-baselines3, and an embedded controller can run the same arithmetic.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ActorPolicy", "export_actor"]
+
+ACTOR_FILE = "actor.npz"
+_FORMAT = "d2f.rl.actor/1"
+
+
+def export_actor(model, path: str | Path) -> None:
+    """Writes SB3 SAC ``model``'s actor (its ``latent_pi`` Linear/ReLU stack and ``mu``) to ``path``
+    atomically. ValueError when the actor is not that shape (another algorithm, a feature extractor
+    that is not a plain flatten)."""
+    import torch.nn as nn
+
+    from d2f._atomic import atomic_path
+
+    actor = model.actor
+    layers = [m for m in actor.latent_pi if isinstance(m, nn.Linear)]
+    if not all(isinstance(m, (nn.Linear, nn.ReLU)) for m in actor.latent_pi) or not isinstance(actor.mu, nn.Linear):
+        raise ValueError("expected an SB3 SAC actor: latent_pi of Linear and ReLU layers, mu a Linear layer")
+    if getattr(actor, "use_sde", False):
+        raise ValueError("a gSDE actor is not supported (its deterministic action is not tanh(mu))")
+    arrays = {"format": np.array(_FORMAT), "layers": np.array(len(layers))}
+    for i, m in enumerate(layers + [actor.mu]):
+        arrays[f"W{i}"] = m.weight.detach().cpu().numpy().astype(np.float32)
+        arrays[f"b{i}"] = m.bias.detach().cpu().numpy().astype(np.float32)
+    with atomic_path(Path(path)) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, **arrays)
+
+
+class ActorPolicy:
+    """The deterministic policy of an ``actor.npz``: ``predict(obs)`` → (action, None), as SB3's
+    ``predict(obs, deterministic=True)``."""
+
+    def __init__(self, weights: list[tuple[np.ndarray, np.ndarray]]):
+        self.weights = weights
+        self.observation_dim = int(weights[0][0].shape[1])
+        self.action_dim = int(weights[-1][0].shape[0])
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ActorPolicy":
+        """ValueError (naming the file) when it is not an actor file."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if str(z["format"]) != _FORMAT:
+                    raise ValueError(f"{path}: not a d2f actor file (format {str(z['format'])!r})")
+                n = int(z["layers"])
+                weights = [(z[f"W{i}"].astype(np.float64), z[f"b{i}"].astype(np.float64)) for i in range(n + 1)]
+        except (OSError, KeyError, EOFError, ValueError) as e:
+            if str(e).startswith(f"{path}:"):
+                raise
+            raise ValueError(f"{path}: not a d2f actor file ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+        for (W, b), (W2, _) in zip(weights, weights[1:]):
+            if W.shape[0] != b.shape[0] or W2.shape[1] != W.shape[0]:
+                raise ValueError(f"{path}: the layers' shapes do not chain")
+        return cls(weights)
+
+    def predict(self, obs, deterministic: bool = True):
+        x = np.asarray(obs, dtype=np.float64).reshape(-1)
+        if x.shape[0] != self.observation_dim:
+            raise ValueError(f"expected an observation of {self.observation_dim} values, got {x.shape[0]}")
+        for W, b in self.weights[:-1]:
+            x = np.maximum(W @ x + b, 0.0)
+        W, b = self.weights[-1]
+        return np.tanh(W @ x + b).astype(np.float32), None
