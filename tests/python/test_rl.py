@@ -172,6 +172,8 @@ def test_cli_bad_input(tmp_path):
          "for the scene 'open_oven', not 'open_door'"),
         (["rl", "eval", "--embodiment", "gr1_arm", "--reward", "flow", "--policy", str(pol), "--out", str(tmp_path / "c")],
          "trained for the embodiment 'franka_panda', not 'gr1_arm'"),
+        (["rl", "eval", "--embodiment", "gr1_arm", "--reward", "sparse", "--policy", "shipped", "--out", str(tmp_path / "c")],
+         "--reward flow or state"),
     ]
     for argv, message in cases:
         p = _d2f(*argv)
@@ -218,3 +220,25 @@ def test_env_bad_input(tmp_path):
         DoorEnv("franka_panda", "flow", flow=oven)
     with pytest.raises(ValueError, match="expected reward 'state', 'flow' or None"):
         DoorEnv("franka_panda", "sparse")
+
+
+def test_shipped_policies_do_what_their_evaluation_says(tmp_path):
+    """Each shipped policy (d2f/rl/policies) rolls out its evaluation's first doors to the same largest
+    hinge angles its evaluation.json records (the actor, the reference flow and the environment as shipped)."""
+    from d2f.rl.policy import shipped, shipped_policies
+    from d2f.rl.train import evaluate
+
+    pairs = shipped_policies()
+    assert ("franka_panda", "flow") in pairs
+    for emb, reward in pairs:
+        d = shipped(emb, reward)
+        meta = json.loads((d / "policy.json").read_text())
+        assert meta["command"].startswith("d2f rl train") and meta["complete"] and meta["versions"]["torch"]
+        rec = json.loads((d / "evaluation.json").read_text())
+        assert rec["episodes"] == 100 and len(rec["per_episode"]) == 100
+        res = evaluate(emb, reward, 3, rec["seed"], tmp_path / f"{emb}_{reward}", policy=d, video_episodes=0, progress=False)
+        for got, want in zip(res["per_episode"], rec["per_episode"][:3]):
+            assert got["door_seed"] == want["door_seed"] and got["success"] == want["success"]
+            assert abs(got["max_hinge_deg"] - want["max_hinge_deg"]) < 0.5, (emb, reward, got, want)
+    with pytest.raises(ValueError, match="no shipped policy for gr1_arm/state"):
+        shipped("gr1_arm", "state")

@@ -110,3 +110,23 @@ def test_short_training_of_spot_and_gr1(name, reward, tmp_path):
         ActorPolicy.load(tmp_path / "bad.npz")
     with pytest.raises(ValueError, match=f"trained for the embodiment '{name}', not 'franka_panda'"):
         load_policy(tmp_path, "franka_panda")
+
+
+def test_training_reproduces_from_its_command(tmp_path):
+    """The same command twice gives the same policy, bit for bit (what lets a shipped policy's sidecar
+    command stand for it): SAC's seed, the door seeds and the single-threaded CPU torch."""
+    from d2f.rl import reference_flow
+    from d2f.rl.train import train
+
+    flow = reference_flow(0, frames=40, num_points=96).save(tmp_path / "ref.npz")
+    actors = []
+    for run in ("a", "b"):
+        train("franka_panda", "flow", 300, 3, tmp_path / run, flow=flow, horizon=30, progress=False, learning_starts=150,
+              command="test")
+        with np.load(tmp_path / run / "actor.npz") as z:
+            actors.append({k: z[k].copy() for k in z.files})
+    assert actors[0].keys() == actors[1].keys()
+    for k in actors[0]:
+        np.testing.assert_array_equal(actors[0][k], actors[1][k], err_msg=k)
+    rows = [list(csv.DictReader(open(tmp_path / run / "progress.csv"))) for run in ("a", "b")]
+    assert [r["return"] for r in rows[0]] == [r["return"] for r in rows[1]]

@@ -40,7 +40,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     e = rs.add_parser("eval", parents=[common], help="evaluate a policy on unseen door poses",
                       description="Rolls a policy out deterministically on --episodes door poses training never draws; "
                                   "writes DIR/results.json and DIR/rollout.mp4 (the first episodes).")
-    e.add_argument("--policy", metavar="DIR", default=None, help="a d2f rl train folder (default: the zero action)")
+    e.add_argument("--policy", metavar="DIR", default=None,
+                   help="a d2f rl train folder, or 'shipped': the policy that ships with d2f for this embodiment and "
+                        "reward (default: the zero action)")
     e.add_argument("--episodes", type=count(1), default=100)
     e.set_defaults(func=run_eval)
 
@@ -74,6 +76,10 @@ def run_eval(args: argparse.Namespace) -> int:
     _check(args)
     from d2f.rl.train import evaluate, load_policy
 
+    if args.policy == "shipped":
+        from d2f.rl.policy import shipped
+
+        args.policy = str(shipped(args.embodiment, args.reward))  # none ships for it: one line, exit 2
     if args.policy is not None:
         load_policy(args.policy, args.embodiment)  # a policy for another embodiment: one line, exit 2
     res = evaluate(args.embodiment, args.reward, args.episodes, args.seed, args.out, policy=args.policy, flow=args.flow,

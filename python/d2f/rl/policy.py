@@ -10,14 +10,36 @@ nor stable-baselines3, and an embedded controller can run the same arithmetic.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ActorPolicy", "export_actor"]
+__all__ = ["ActorPolicy", "export_actor", "shipped", "shipped_policies"]
 
 ACTOR_FILE = "actor.npz"
 _FORMAT = "d2f.rl.actor/1"
+_SHIPPED = Path(__file__).resolve().parent / "policies"  # <embodiment>_<reward>/: actor.npz, policy.json, …
+
+
+def shipped_policies() -> list[tuple[str, str]]:
+    """The (embodiment, reward) pairs whose trained policy ships with d2f (``d2f/rl/policies``: the
+    actor, the training sidecar with its exact command, the training log, the reference flow and the
+    100-door evaluation)."""
+    if not _SHIPPED.is_dir():
+        return []
+    return sorted(tuple(json.loads((d / "policy.json").read_text())[k] for k in ("embodiment", "reward"))
+                  for d in _SHIPPED.iterdir() if (d / "policy.json").is_file() and (d / ACTOR_FILE).is_file())
+
+
+def shipped(embodiment: str, reward: str) -> Path:
+    """The folder of the shipped policy for ``embodiment`` and ``reward``; ValueError naming those
+    that ship when it is not one of them."""
+    d = _SHIPPED / f"{embodiment}_{reward}"
+    if not (d / ACTOR_FILE).is_file():
+        have = ", ".join(f"{e}/{r}" for e, r in shipped_policies()) or "none"
+        raise ValueError(f"no shipped policy for {embodiment}/{reward} (shipped: {have}); train one with d2f rl train")
+    return d
 
 
 def export_actor(model, path: str | Path) -> None:
