@@ -100,6 +100,7 @@ void bind_cloud(py::module_& m) {
       .def_readwrite("palm_depth", &cloud::GraspOptions::palm_depth)
       .def_readwrite("palm_width", &cloud::GraspOptions::palm_width)
       .def_readwrite("palm_breadth", &cloud::GraspOptions::palm_breadth)
+      .def_readwrite("palm_reach", &cloud::GraspOptions::palm_reach)
       .def_readwrite("table_height", &cloud::GraspOptions::table_height)
       .def_readwrite("table_clearance", &cloud::GraspOptions::table_clearance)
       .def_readwrite("collision_tolerance", &cloud::GraspOptions::collision_tolerance)

@@ -39,7 +39,8 @@ std::array<Box, 3> hand_boxes(const GraspOptions& o, double width) {
   const double bx = o.finger_breadth / 2, h = width / 2;
   return {Box{{-bx, h, z_finger_lo}, {bx, h + o.finger_thickness, kTip}},
           Box{{-bx, -h - o.finger_thickness, z_finger_lo}, {bx, -h, kTip}},
-          Box{{-o.palm_breadth / 2, -o.palm_width / 2, z_palm_lo}, {o.palm_breadth / 2, o.palm_width / 2, z_finger_lo}}};
+          Box{{-o.palm_breadth / 2, -o.palm_width / 2, z_palm_lo},
+              {o.palm_breadth / 2, o.palm_width / 2, z_finger_lo + o.palm_reach}}};
 }
 
 bool inside(const Box& b, const Eigen::Vector3d& l) {
@@ -192,12 +193,17 @@ void validate(const Eigen::Ref<const Points>& points, const Eigen::Ref<const Poi
     }
   }
   const std::pair<const char*, double> margins[] = {
-      {"clearance", o.clearance}, {"table_clearance", o.table_clearance}, {"min_separation", o.min_separation}};
+      {"clearance", o.clearance}, {"table_clearance", o.table_clearance}, {"min_separation", o.min_separation},
+      {"palm_reach", o.palm_reach}};
   for (const auto& [name, v] : margins) {
     if (!(v >= 0.0) || !std::isfinite(v) || v > kMaxCoordinate) {
       throw std::invalid_argument(std::string("grasp_candidates: GraspOptions.") + name + " must be finite and >= 0, got " +
                                   std::to_string(v));
     }
+  }
+  if (o.palm_reach >= o.finger_length) {
+    throw std::invalid_argument("grasp_candidates: GraspOptions.palm_reach must be < finger_length, got " +
+                                std::to_string(o.palm_reach));
   }
   if (!std::isfinite(o.table_height)) {
     throw std::invalid_argument("grasp_candidates: GraspOptions.table_height must be finite, got " + std::to_string(o.table_height));

@@ -329,6 +329,45 @@ TEST(Grasp, HandleInFrontOfABodyIsGraspedWithoutTouchingTheBody) {
   }
 }
 
+TEST(Grasp, PalmCoversTheHandBodyBetweenTheFingerRoots) {
+  // A bar (the oven's handle) with a strip beside it just above the fingers' roots of a top-down grasp
+  // (the door's top edge under the palm). The URDF's hand collision box (hand frame z from -0.026 to
+  // 0.066, TCP at 0.105) reaches 7.6 mm past the roots; with palm_reach = 0 (the default) the model
+  // misses that band and keeps grasps whose real hand sits in the strip; with 0.0076 none does.
+  const Eigen::Vector3d camera(0.0, 0.0, 0.5);
+  std::vector<Eigen::Vector3d> bar, strip;
+  for (double y = -0.08; y <= 0.0801; y += 0.004)
+    for (double a = 0; a < 2 * M_PI; a += M_PI / 8)
+      bar.emplace_back(0.45 + 0.008 * std::cos(a), y, 0.25 + 0.008 * std::sin(a));
+  for (double x = 0.50; x < 0.54; x += 0.004)
+    for (double y = -0.2; y < 0.2; y += 0.005) strip.emplace_back(x, y, 0.28);
+  Points p(bar.size(), 3), w(strip.size(), 3);
+  for (size_t i = 0; i < bar.size(); ++i) p.row(i) = bar[i].transpose();
+  for (size_t i = 0; i < strip.size(); ++i) w.row(i) = strip[i].transpose();
+  const Points n = cloud::estimate_normals(p, 10, camera);
+  const auto in_urdf_hand = [&](const cloud::GraspCandidate& g) {
+    int hits = 0;
+    for (Eigen::Index i = 0; i < w.rows(); ++i) {
+      const Eigen::Vector3d l = g.pose.block<3, 3>(0, 0).transpose() * (w.row(i).transpose() - g.pose.block<3, 1>(0, 3));
+      hits += std::abs(l.x()) <= 0.032 && std::abs(l.y()) <= 0.1 && l.z() >= -0.131 && l.z() <= -0.039;
+    }
+    return hits;
+  };
+  cloud::GraspOptions o;
+  o.table_height = 0.0;
+  o.solid_below_surface = false;
+  o.palm_reach = 0.0;
+  int missed = 0;
+  for (const auto& g : cloud::grasp_candidates(p, n, camera, w, o)) missed += in_urdf_hand(g) > 0;
+  EXPECT_GT(missed, 0) << "the old palm model kept grasps inside the strip (the test can see the difference)";
+  o.palm_reach = 0.0076;
+  const auto grasps = cloud::grasp_candidates(p, n, camera, w, o);
+  ASSERT_FALSE(grasps.empty());
+  for (const auto& g : grasps) EXPECT_EQ(in_urdf_hand(g), 0) << "the hand's body in the strip";
+  o.palm_reach = o.finger_length;
+  EXPECT_THROW(cloud::grasp_candidates(p, n, camera, w, o), std::invalid_argument);
+}
+
 TEST(Grasp, RejectsBadInput) {
   const Points p = box_surface(0.05, 0.05, 0.05, Eigen::Vector3d(0.5, 0, 0));
   EXPECT_THROW(cloud::grasp_candidates(p, p.topRows(3), Eigen::Vector3d::Zero(), Points(0, 3), {}), std::invalid_argument);

@@ -99,6 +99,12 @@ TEST(CloudHardening, HandSizesMustBePositiveAndFinite) {
       EXPECT_REFUSED(cloud::grasp_candidates(p, n, camera, Points(0, 3), o), "must be finite and > 0");
     }
   }
+  for (const double bad : {-0.001, std::numeric_limits<double>::infinity(), std::nan("")}) {
+    cloud::GraspOptions o;
+    o.table_height = 0.0;
+    o.palm_reach = bad;
+    EXPECT_REFUSED(cloud::grasp_candidates(p, n, camera, Points(0, 3), o), "palm_reach must be finite and >= 0");
+  }
   cloud::GraspOptions o;
   o.table_height = std::nan("");
   EXPECT_REFUSED(cloud::grasp_candidates(p, n, camera, Points(0, 3), o), "table_height");

@@ -40,7 +40,13 @@ struct GraspOptions {
   double finger_length = 0.054;       ///< [m] from the TCP back towards the palm
   double finger_thickness = 0.015;    ///< [m] along the closing axis (Franka fingertip)
   double finger_breadth = 0.02;       ///< [m] along x
-  double palm_depth = 0.06;           ///< [m] palm box behind the fingers
+  double palm_depth = 0.06;           ///< [m] palm box behind the fingers' roots
+  /// [m] how far the palm box reaches past the fingers' roots towards their tips. The Franka URDF's
+  /// hand collision box ends 7.6 mm past the roots (at TCP − 39 mm): 0.0076 models the hand as the
+  /// simulator has it. The default 0 keeps the earlier model: with the TCP at its fixed 15 mm depth,
+  /// 0.0076 rejects drawer-handle grasps that work (Open Drawer seeds 1000–1009 non-oracle: 9/10 →
+  /// 8/10; Open Oven unchanged at 1/10), and no shallower depth is tried yet.
+  double palm_reach = 0.0;
   double palm_width = 0.20;           ///< [m] along y
   double palm_breadth = 0.065;        ///< [m] along x
   double table_height = -1e9;         ///< [m] nothing of the hand may go below this z (+ table_clearance)
