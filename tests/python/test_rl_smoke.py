@@ -130,3 +130,33 @@ def test_training_reproduces_from_its_command(tmp_path):
         np.testing.assert_array_equal(actors[0][k], actors[1][k], err_msg=k)
     rows = [list(csv.DictReader(open(tmp_path / run / "progress.csv"))) for run in ("a", "b")]
     assert [r["return"] for r in rows[0]] == [r["return"] for r in rows[1]]
+
+
+def test_model_selection_keeps_the_best_validated_policy_and_leaves_training_alone(tmp_path):
+    """--validate-every: the validation rollouts do not change the training (the same episodes, the
+    same SB3 model), and actor.npz is the policy whose validation the sidecar records as the best,
+    re-validated to the same numbers."""
+    from d2f.rl import reference_flow
+    from d2f.rl.policy import ActorPolicy
+    from d2f.rl.train import train, validate
+
+    flow = reference_flow(0, frames=40, num_points=96).save(tmp_path / "ref.npz")
+    kw = dict(flow=flow, horizon=30, progress=False, learning_starts=150, command="test")
+    plain = train("franka_panda", "flow", 300, 3, tmp_path / "plain", **kw)
+    sel = train("franka_panda", "flow", 300, 3, tmp_path / "sel", validate_every=100, validate_episodes=3, **kw)
+    assert plain["selection"] is None
+    rows = [list(csv.DictReader(open(tmp_path / run / "progress.csv"))) for run in ("plain", "sel")]
+    assert [r["return"] for r in rows[0]] == [r["return"] for r in rows[1]]  # the same training
+    s = sel["selection"]
+    assert [h["steps"] for h in s["history"]] == [100, 200, 300] and s["episodes"] == 3 and s["validation_seed"] == 2
+    keys = [(h["successes"], h["mean_hinge_deg"], h["steps"]) for h in s["history"]]
+    chosen = max(keys)[2]
+    assert s["chosen_steps"] == chosen
+    got = validate("franka_panda", ActorPolicy.load(tmp_path / "sel" / "actor.npz"), 3, 2, horizon=30)
+    want = next(h for h in s["history"] if h["steps"] == chosen)
+    assert got == {k: want[k] for k in got}
+    # the last validated policy is the run's final one: chosen at the end, it is the plain run's actor
+    with np.load(tmp_path / "plain" / "actor.npz") as a:
+        last = validate("franka_panda", ActorPolicy.load(tmp_path / "plain" / "actor.npz"), 3, 2, horizon=30)
+        assert last == {k: s["history"][-1][k] for k in last}
+        assert a["W0"].shape[1] == ActorPolicy.load(tmp_path / "sel" / "actor.npz").observation_dim

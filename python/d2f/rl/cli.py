@@ -36,6 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--learning-starts", type=count(0), default=1000, help="random steps before learning")
     t.add_argument("--save-every", type=count(0), default=0, metavar="N",
                    help="also write the policy every N steps (0: at the end only)")
+    t.add_argument("--validate-every", type=count(0), default=0, metavar="N",
+                   help="model selection: every N steps and at the end, roll the policy out on validation doors and "
+                        "keep the best as DIR/actor.npz (0: the last)")
+    t.add_argument("--validate-episodes", type=count(1), default=50, metavar="K", help="validation doors (default 50)")
+    t.add_argument("--validate-seed", type=seed, default=2,
+                   help="the evaluation seed whose doors validate (default 2; evaluate on another)")
     t.set_defaults(func=run_train)
     e = rs.add_parser("eval", parents=[common], help="evaluate a policy on unseen door poses",
                       description="Rolls a policy out deterministically on --episodes door poses training never draws; "
@@ -66,9 +72,12 @@ def run_train(args: argparse.Namespace) -> int:
 
     meta = train(args.embodiment, args.reward, args.steps, args.seed, args.out, flow=args.flow, horizon=args.horizon,
                  progress=not args.no_progress, learning_starts=args.learning_starts, save_every=args.save_every,
-                 command="d2f " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
+                 validate_every=args.validate_every, validate_episodes=args.validate_episodes,
+                 validate_seed=args.validate_seed, command="d2f " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
     print(f"trained {args.embodiment}/{args.reward} for {meta['steps']} steps in {meta['wall_s']} s "
-          f"({meta['episodes']} episodes, success rate over the last 10: {meta['final_success_rate_10']}): {args.out}")
+          f"({meta['episodes']} episodes, success rate over the last 10: {meta['final_success_rate_10']})"
+          + (f", kept the policy of step {meta['selection']['chosen_steps']} (validation)" if meta["selection"] else "")
+          + f": {args.out}")
     return EXIT_OK
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ActorPolicy", "export_actor", "shipped", "shipped_policies"]
+__all__ = ["ActorPolicy", "actor_arrays", "export_actor", "shipped", "shipped_policies", "write_actor"]
 
 ACTOR_FILE = "actor.npz"
 _FORMAT = "d2f.rl.actor/1"
@@ -42,13 +42,11 @@ def shipped(embodiment: str, reward: str) -> Path:
     return d
 
 
-def export_actor(model, path: str | Path) -> None:
-    """Writes SB3 SAC ``model``'s actor (its ``latent_pi`` Linear/ReLU stack and ``mu``) to ``path``
-    atomically. ValueError when the actor is not that shape (another algorithm, a feature extractor
-    that is not a plain flatten)."""
+def actor_arrays(model) -> dict[str, np.ndarray]:
+    """The arrays of an ``actor.npz`` for SB3 SAC ``model``'s actor (its ``latent_pi`` Linear/ReLU
+    stack and ``mu``, float32), a copy. ValueError when the actor is not that shape (another
+    algorithm, a feature extractor that is not a plain flatten)."""
     import torch.nn as nn
-
-    from d2f._atomic import atomic_path
 
     actor = model.actor
     layers = [m for m in actor.latent_pi if isinstance(m, nn.Linear)]
@@ -58,11 +56,23 @@ def export_actor(model, path: str | Path) -> None:
         raise ValueError("a gSDE actor is not supported (its deterministic action is not tanh(mu))")
     arrays = {"format": np.array(_FORMAT), "layers": np.array(len(layers))}
     for i, m in enumerate(layers + [actor.mu]):
-        arrays[f"W{i}"] = m.weight.detach().cpu().numpy().astype(np.float32)
-        arrays[f"b{i}"] = m.bias.detach().cpu().numpy().astype(np.float32)
+        arrays[f"W{i}"] = m.weight.detach().cpu().numpy().astype(np.float32).copy()
+        arrays[f"b{i}"] = m.bias.detach().cpu().numpy().astype(np.float32).copy()
+    return arrays
+
+
+def write_actor(arrays: dict[str, np.ndarray], path: str | Path) -> None:
+    """Writes `actor_arrays`' ``arrays`` to ``path`` atomically (no half-written file)."""
+    from d2f._atomic import atomic_path
+
     with atomic_path(Path(path)) as tmp:
         with open(tmp, "wb") as f:
             np.savez(f, **arrays)
+
+
+def export_actor(model, path: str | Path) -> None:
+    """Writes SB3 SAC ``model``'s actor to ``path`` atomically (`actor_arrays`, `write_actor`)."""
+    write_actor(actor_arrays(model), path)
 
 
 class ActorPolicy:
@@ -73,6 +83,12 @@ class ActorPolicy:
         self.weights = weights
         self.observation_dim = int(weights[0][0].shape[1])
         self.action_dim = int(weights[-1][0].shape[0])
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ActorPolicy":
+        """The policy of `actor_arrays`' ``arrays`` (float64 arithmetic, as `load`)."""
+        n = int(arrays["layers"])
+        return cls([(np.asarray(arrays[f"W{i}"], np.float64), np.asarray(arrays[f"b{i}"], np.float64)) for i in range(n + 1)])
 
     @classmethod
     def load(cls, path: str | Path) -> "ActorPolicy":

@@ -9,6 +9,16 @@ largest angle, the success rate over the last 10 episodes) and, for the flow rew
 flow it used (DIR/reference_flow.npz). `evaluate` rolls a policy out on door poses that training never
 draws (training draws door seeds below 2³⁰, evaluation at and above) and writes DIR/results.json and
 DIR/rollout.mp4.
+
+Model selection (``validate_every`` > 0, ours: the appendix says nothing of it): every that many steps
+and at the end, the deterministic policy is rolled out on validation doors (`validate`: the evaluation
+doors of ``validate_seed``, by default 2 — disjoint from the training doors and from the seed-1
+doors the README's table is evaluated on), and actor.npz is the best of them (most successes, then
+the door left open widest, then the later); policy.json's ``selection`` records every one. SAC's
+deterministic policy swings between checkpoints (a GR1 flow-reward run: 14/20 validation doors at
+100k steps, 20/20 at 125k, 54/100 evaluation doors at 150k), so the last one is a poor estimate of
+what the run learnt. The rollouts use their own environment and no random numbers of the training:
+the run's trajectory, policy.zip and the checkpoints are the same with or without it.
 """
 
 from __future__ import annotations
@@ -24,12 +34,13 @@ import numpy as np
 
 from d2f._extras import require
 
-__all__ = ["SAC_HYPERPARAMETERS", "evaluate", "load_policy", "make_env", "train"]
+__all__ = ["SAC_HYPERPARAMETERS", "evaluate", "load_policy", "make_env", "train", "validate"]
 
 # paper appendix, Table "SAC Hyperparameters for Open Door Task"
 SAC_HYPERPARAMETERS = {"learning_rate": 3e-4, "gamma": 0.99, "batch_size": 256, "buffer_size": 1_000_000, "tau": 0.005,
                        "target_update_interval": 1, "policy_kwargs": {"net_arch": [256, 256]}}
 EVAL_SEED_BASE = 2**30  # door seeds of evaluation episodes; training draws below it
+VALIDATION_SEED = 2  # `train`'s model selection rolls out on evaluation seed 2's doors (the table: seed 1)
 
 
 def _versions() -> dict:
@@ -67,20 +78,24 @@ def _reference(reward: str, flow):
 
 
 def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, *, flow=None, horizon: int = 500,
-          progress: bool = True, command: str | None = None, learning_starts: int = 1000, save_every: int = 0) -> dict:
+          progress: bool = True, command: str | None = None, learning_starts: int = 1000, save_every: int = 0,
+          validate_every: int = 0, validate_episodes: int = 50, validate_seed: int = VALIDATION_SEED) -> dict:
     """Trains SAC for ``steps`` environment steps; returns the sidecar's dict (also DIR/policy.json).
     ``save_every`` > 0: also writes the policy and its sidecar every that many steps (a long run that is
-    stopped keeps its last checkpoint)."""
+    stopped keeps its last checkpoint). ``validate_every`` > 0: model selection on ``validate_episodes``
+    validation doors of ``validate_seed`` every that many steps and at the end (module docstring)."""
     sb3 = require("stable_baselines3", "rl", "d2f rl train")
     torch = require("torch", "rl", "d2f rl train")
     from stable_baselines3.common.callbacks import BaseCallback
 
     from d2f.rl.embodiments import embodiment as _embodiment
-    from d2f.rl.policy import ACTOR_FILE, export_actor
+    from d2f.rl.policy import ACTOR_FILE, ActorPolicy, actor_arrays, export_actor, write_actor
 
     _embodiment(embodiment)
     if reward not in ("flow", "state"):
         raise ValueError(f"expected reward 'flow' or 'state', got {reward!r}")
+    if validate_every < 0 or (validate_every and validate_episodes < 1):
+        raise ValueError(f"expected validate_every >= 0 and validate_episodes >= 1, got {validate_every} and {validate_episodes}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ref = _reference(reward, flow)
@@ -93,6 +108,21 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
 
     rows: list[dict] = []
     t0 = time.perf_counter()
+    selection = {"validation_seed": int(validate_seed), "episodes": int(validate_episodes), "every": int(validate_every),
+                 "history": [], "chosen_steps": None} if validate_every else None
+    best: dict = {}
+    val_env = make_env(embodiment, None, horizon=horizon) if validate_every else None
+
+    def select(model, steps_now: int) -> None:
+        """Rolls the current deterministic policy out on the validation doors; keeps it if best."""
+        arrays = actor_arrays(model)
+        res = validate(embodiment, ActorPolicy.from_arrays(arrays), validate_episodes, validate_seed, horizon=horizon,
+                       env=val_env)
+        selection["history"].append({"steps": int(steps_now), **res})
+        key = (res["successes"], res["mean_hinge_deg"], steps_now)
+        if not best or key >= best["key"]:
+            best.update(key=key, arrays=arrays)
+            selection["chosen_steps"] = int(steps_now)
 
     class _Log(BaseCallback):
         """One CSV row per finished episode (TensorBoard-free)."""
@@ -129,6 +159,8 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
                 self.ret, self.hinge, self.len = 0.0, 0.0, 0
             if save_every and self.num_timesteps % save_every == 0:
                 save(self.model, partial=True)
+            if validate_every and self.num_timesteps % validate_every == 0 and self.num_timesteps < steps:
+                select(self.model, self.num_timesteps)  # the last one after training's final gradient step
             return True
 
         def _on_training_end(self) -> None:
@@ -141,12 +173,16 @@ def train(embodiment: str, reward: str, steps: int, seed: int, out: str | Path, 
 
         with atomic_path(out / "policy.zip") as tmp:  # written whole, then renamed: no half-written policy
             model.save(str(tmp))
-        export_actor(model, out / ACTOR_FILE)  # what evaluation reads and a shipped policy holds
+        if selection is not None and not partial:
+            select(model, int(model.num_timesteps))
+            write_actor(best["arrays"], out / ACTOR_FILE)  # the selected policy
+        else:
+            export_actor(model, out / ACTOR_FILE)  # what evaluation reads and a shipped policy holds
         meta = {"embodiment": embodiment, "reward": reward, "steps": int(model.num_timesteps), "seed": int(seed),
                 "horizon": int(horizon), "learning_starts": int(learning_starts), "hyperparameters": SAC_HYPERPARAMETERS,
                 "command": command or " ".join(sys.argv), "wall_s": round(time.perf_counter() - t0, 1),
                 "episodes": len(rows), "final_success_rate_10": rows[-1]["success_rate_10"] if rows else None,
-                "complete": not partial, "versions": _versions()}
+                "complete": not partial, "selection": selection, "versions": _versions()}
         write_text_atomic(out / "policy.json", json.dumps(meta, indent=1) + "\n")
         return meta
 
@@ -206,19 +242,7 @@ def evaluate(embodiment: str, reward: str, episodes: int, seed: int, out: str | 
         it = tqdm(it, desc=f"eval {embodiment}/{reward}", unit="episode")
     for i in it:
         door_seed = EVAL_SEED_BASE + int(seed) * 10_000 + i
-        obs, info = env.reset(options={"door_seed": door_seed})
-        ret, hinge = 0.0, 0.0
-        for t in range(horizon):
-            a = model.predict(obs, deterministic=True)[0] if model is not None else np.zeros(7, np.float32)
-            obs, r, term, trunc, info = env.step(a)
-            ret += r
-            hinge = max(hinge, info["hinge"])
-            if i < video_episodes and t % video_every == 0:
-                frames.append(env.render())
-            if term or trunc:
-                break
-        rows.append({"door_seed": door_seed, "success": bool(info["is_success"]), "max_hinge_deg": float(np.degrees(hinge)),
-                     "final_hinge_deg": float(np.degrees(info["hinge"])), "return": float(ret)})
+        rows.append(_rollout(env, model, door_seed, horizon, frames if i < video_episodes else None, video_every))
     results = {"embodiment": embodiment, "reward": reward, "episodes": len(rows),
                "successes": int(sum(r["success"] for r in rows)),
                "mean_hinge_deg": round(float(np.mean([r["final_hinge_deg"] for r in rows])), 3) + 0.0 if rows else 0.0,
@@ -231,3 +255,31 @@ def evaluate(embodiment: str, reward: str, episodes: int, seed: int, out: str | 
     if frames:
         write_video(out / "rollout.mp4", np.stack(frames), 30.0 / video_every)
     return results
+
+
+def _rollout(env, model, door_seed: int, horizon: int, frames: list | None = None, video_every: int = 4) -> dict:
+    """One deterministic episode of ``model`` (None: the zero action) on the door of ``door_seed``."""
+    obs, info = env.reset(options={"door_seed": door_seed})
+    ret, hinge = 0.0, 0.0
+    for t in range(horizon):
+        a = model.predict(obs, deterministic=True)[0] if model is not None else np.zeros(env.action_space.shape, np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        ret += r
+        hinge = max(hinge, info["hinge"])
+        if frames is not None and t % video_every == 0:
+            frames.append(env.render())
+        if term or trunc:
+            break
+    return {"door_seed": door_seed, "success": bool(info["is_success"]), "max_hinge_deg": float(np.degrees(hinge)),
+            "final_hinge_deg": float(np.degrees(info["hinge"])), "return": float(ret)}
+
+
+def validate(embodiment: str, policy, episodes: int, seed: int = VALIDATION_SEED, *, horizon: int = 500, env=None) -> dict:
+    """``policy`` (anything with SB3's ``predict``, e.g. `d2f.rl.policy.ActorPolicy`) rolled out
+    deterministically on the evaluation doors of ``seed`` (as `evaluate`, without a reward or a video):
+    {"successes", "mean_hinge_deg" (final angle), "mean_max_hinge_deg"}."""
+    env = make_env(embodiment, None, horizon=horizon) if env is None else env
+    rows = [_rollout(env, policy, EVAL_SEED_BASE + int(seed) * 10_000 + i, horizon) for i in range(int(episodes))]
+    return {"successes": int(sum(r["success"] for r in rows)),
+            "mean_hinge_deg": round(float(np.mean([r["final_hinge_deg"] for r in rows])), 3),
+            "mean_max_hinge_deg": round(float(np.mean([r["max_hinge_deg"] for r in rows])), 3)}
