@@ -240,5 +240,5 @@ def test_shipped_policies_do_what_their_evaluation_says(tmp_path):
         for got, want in zip(res["per_episode"], rec["per_episode"][:3]):
             assert got["door_seed"] == want["door_seed"] and got["success"] == want["success"]
             assert abs(got["max_hinge_deg"] - want["max_hinge_deg"]) < 0.5, (emb, reward, got, want)
-    with pytest.raises(ValueError, match="no shipped policy for gr1_arm/state"):
-        shipped("gr1_arm", "state")
+    with pytest.raises(ValueError, match="no shipped policy for gr1_arm/sparse"):
+        shipped("gr1_arm", "sparse")

@@ -295,18 +295,26 @@ TEST(Grasp, TooWideObjectHasNoGrasp) {
   EXPECT_TRUE(cloud::grasp_candidates(p, n, camera, Points(0, 3), o).empty());
 }
 
+// A horizontal bar along y (a handle, 1.6 cm thick) at x = 0.45, z = 0.25, sampled up to y_end, and
+// `extra` (another body) beside it, as point clouds.
+std::pair<Points, Points> bar_and(double y_end, const std::vector<Eigen::Vector3d>& extra) {
+  std::vector<Eigen::Vector3d> bar;
+  for (double y = -0.08; y <= y_end; y += 0.004)
+    for (double a = 0; a < 2 * M_PI; a += M_PI / 8)
+      bar.emplace_back(0.45 + 0.008 * std::cos(a), y, 0.25 + 0.008 * std::sin(a));
+  Points p(bar.size(), 3), w(extra.size(), 3);
+  for (size_t i = 0; i < bar.size(); ++i) p.row(i) = bar[i].transpose();
+  for (size_t i = 0; i < extra.size(); ++i) w.row(i) = extra[i].transpose();
+  return {p, w};
+}
+
 TEST(Grasp, HandleInFrontOfABodyIsGraspedWithoutTouchingTheBody) {
   // A horizontal bar (the handle, 1.6 cm thick) 5 cm in front of a large wall (the oven's front).
   const Eigen::Vector3d camera(0.0, 0.0, 0.5);
-  std::vector<Eigen::Vector3d> bar, wall;
-  for (double y = -0.08; y <= 0.08; y += 0.004)
-    for (double a = 0; a < 2 * M_PI; a += M_PI / 8)
-      bar.emplace_back(0.45 + 0.008 * std::cos(a), y, 0.25 + 0.008 * std::sin(a));
+  std::vector<Eigen::Vector3d> wall;
   for (double y = -0.2; y <= 0.2; y += 0.01)
     for (double z = 0.02; z <= 0.4; z += 0.01) wall.emplace_back(0.50, y, z);
-  Points p(bar.size(), 3), w(wall.size(), 3);
-  for (size_t i = 0; i < bar.size(); ++i) p.row(i) = bar[i].transpose();
-  for (size_t i = 0; i < wall.size(); ++i) w.row(i) = wall[i].transpose();
+  const auto [p, w] = bar_and(0.08, wall);
   const Points n = cloud::estimate_normals(p, 10, camera);
   cloud::GraspOptions o;
   o.table_height = 0.0;
@@ -335,15 +343,12 @@ TEST(Grasp, PalmCoversTheHandBodyBetweenTheFingerRoots) {
   // 0.066, TCP at 0.105) reaches 7.6 mm past the roots; with palm_reach = 0 (the default) the model
   // misses that band and keeps grasps whose real hand sits in the strip; with 0.0076 none does.
   const Eigen::Vector3d camera(0.0, 0.0, 0.5);
-  std::vector<Eigen::Vector3d> bar, strip;
-  for (double y = -0.08; y <= 0.0801; y += 0.004)
-    for (double a = 0; a < 2 * M_PI; a += M_PI / 8)
-      bar.emplace_back(0.45 + 0.008 * std::cos(a), y, 0.25 + 0.008 * std::sin(a));
+  std::vector<Eigen::Vector3d> strip;
   for (double x = 0.50; x < 0.54; x += 0.004)
     for (double y = -0.2; y < 0.2; y += 0.005) strip.emplace_back(x, y, 0.28);
-  Points p(bar.size(), 3), w(strip.size(), 3);
-  for (size_t i = 0; i < bar.size(); ++i) p.row(i) = bar[i].transpose();
-  for (size_t i = 0; i < strip.size(); ++i) w.row(i) = strip[i].transpose();
+  const auto bar = bar_and(0.0801, strip);  // named members, not a structured binding: the lambda captures w
+  const Points& p = bar.first;
+  const Points& w = bar.second;
   const Points n = cloud::estimate_normals(p, 10, camera);
   const auto in_urdf_hand = [&](const cloud::GraspCandidate& g) {
     int hits = 0;
