@@ -1,9 +1,8 @@
 """The CI smoke training of d2f rl (issue 15): SAC with the paper's hyperparameters on the Franka with
 the 3D-object-flow reward, 1,500 environment steps of 50-step episodes through `d2f rl train`, then
 `d2f rl eval`. It must learn something: the episode returns rise, and the trained deterministic policy
-earns more than standing still on doors it never saw. Spot (flow) and GR1 (state) get a shorter run
-through the same path that checks the log, the sidecar and that the policy moves the body. Never the
-full runs (README)."""
+earns more than standing still on doors it never saw. Spot (flow) and GR1 (state) train as long
+through the same path and must raise their returns too. Never the full runs (README)."""
 
 import csv
 import json
@@ -66,22 +65,25 @@ def test_smoke_training_learns_something(tmp_path):
 
 @pytest.mark.parametrize("name,reward", [("spot_arm", "flow"), ("gr1_arm", "state")])
 def test_short_training_of_spot_and_gr1(name, reward, tmp_path):
-    """Spot (floating base) and GR1 through the same training path, kept short for CI (≈ 10 s each
-    here; the Franka's smoke above is the one that must learn): 400 steps of 40-step episodes, 200 SAC
-    updates. Asserts the log (10 finished episodes, finite returns), the sidecar, that the trained
-    deterministic policy moves the TCP on an unseen door, and that it refuses another embodiment."""
+    """Spot (floating base) and GR1 through the same training path (≈ 20 s each here): 1,500 steps of
+    50-step episodes, as the Franka's smoke. Each must learn something: the episode returns rise (here
+    Spot/flow 1.52 → 1.62, GR1/state 0.48 → 0.90 over the first and last 10 episodes). Also asserts the
+    log, the sidecar, that the trained deterministic policy moves the TCP on an unseen door, that the
+    shipped form of the actor acts as SB3's, and that it refuses another embodiment."""
     from d2f.rl import reference_flow
     from d2f.rl.train import EVAL_SEED_BASE, load_policy, make_env, train
 
-    flow = reference_flow(0, frames=40, num_points=96).save(tmp_path / "ref.npz") if reward == "flow" else None
-    meta = train(name, reward, 400, 0, tmp_path, flow=flow, horizon=40, progress=False, learning_starts=200,
+    flow = reference_flow(0).save(tmp_path / "ref.npz") if reward == "flow" else None
+    meta = train(name, reward, 1500, 0, tmp_path, flow=flow, horizon=50, progress=False, learning_starts=250,
                  command="test")
     rows = list(csv.DictReader(open(tmp_path / "progress.csv")))
-    assert len(rows) == 10 and all(int(r["length"]) == 40 for r in rows)
-    assert np.isfinite([float(r["return"]) for r in rows]).all()
-    assert meta["steps"] == 400 and meta["embodiment"] == name and meta["complete"]
+    assert len(rows) == 30 and all(int(r["length"]) == 50 for r in rows)
+    returns = np.array([float(r["return"]) for r in rows])
+    assert np.isfinite(returns).all()
+    assert returns[-10:].mean() > returns[:10].mean() + 0.05, returns
+    assert meta["steps"] == 1500 and meta["embodiment"] == name and meta["complete"]
     model, _ = load_policy(tmp_path, name)
-    env = make_env(name, reward, flow=flow, horizon=40)
+    env = make_env(name, reward, flow=flow, horizon=50)
     moved = []
     for act in (lambda o: np.zeros(7, np.float32), lambda o: model.predict(o, deterministic=True)[0]):
         obs, _ = env.reset(options={"door_seed": EVAL_SEED_BASE})
