@@ -158,7 +158,7 @@ def test_model_selection_keeps_the_best_validated_policy_and_leaves_training_alo
     want = next(h for h in s["history"] if h["steps"] == chosen)
     assert got == {k: want[k] for k in got}
     # the last validated policy is the run's final one: chosen at the end, it is the plain run's actor
-    with np.load(tmp_path / "plain" / "actor.npz") as a:
-        last = validate("franka_panda", ActorPolicy.load(tmp_path / "plain" / "actor.npz"), 3, 2, horizon=30)
-        assert last == {k: s["history"][-1][k] for k in last}
-        assert a["W0"].shape[1] == ActorPolicy.load(tmp_path / "sel" / "actor.npz").observation_dim
+    plain_actor = ActorPolicy.load(tmp_path / "plain" / "actor.npz")
+    last = validate("franka_panda", plain_actor, 3, 2, horizon=30)
+    assert last == {k: s["history"][-1][k] for k in last}
+    assert plain_actor.observation_dim == ActorPolicy.load(tmp_path / "sel" / "actor.npz").observation_dim

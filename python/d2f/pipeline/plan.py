@@ -111,6 +111,17 @@ def followed_share(plan, frames: int) -> float:
     return float(plan.metadata.get("flow_frames", frames)) / max(1, int(frames))
 
 
+def grasp_plan_cost(plan, frames: int) -> tuple[float, bool]:
+    """How well a grasp's `plan_longest` plan over ``frames`` flow frames does, to choose among grasps:
+    100 if it is not ``ok``, plus its mean point error [m], plus 0.1 per share of the flow not followed
+    (a plan that follows more of the flow first: 10 cm of point error for the whole flow); and whether
+    it is good enough to stop looking (``ok``, within 1 cm, the whole flow)."""
+    err = float(np.nanmean(plan.optimisation["mean_point_error"]))
+    share = followed_share(plan, frames)
+    cost = (0.0 if plan.success else 100.0) + err + 0.1 * (1.0 - share)
+    return cost, bool(plan.success and err < 0.01 and share == 1.0)
+
+
 def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, max_error_m: float = 0.015,
                  min_frames: int = 4, planner=None, **options):
     """`plan_flow` over the longest prefix of the flow the arm can follow: the whole flow first, then

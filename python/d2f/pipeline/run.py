@@ -68,7 +68,7 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when no grasp
     in the order is reachable."""
     from d2f.pipeline.grasp import flipped
-    from d2f.pipeline.plan import followed_share, grasp_window, hand_contact_frame, plan_longest, rigid_inliers, seen_prefix
+    from d2f.pipeline.plan import grasp_plan_cost, grasp_window, hand_contact_frame, plan_longest, rigid_inliers, seen_prefix
 
     t_hand = grasps.info.get("timestep")
     if t_hand is None:
@@ -94,12 +94,10 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
                 p, _ = plan_longest(robot, np.asarray(r_g.q), points, visible, steps, jp, **kw)
             except ValueError:
                 continue
-            err = float(np.nanmean(p.optimisation["mean_point_error"]))
-            share = followed_share(p, len(points))
-            cost = (0.0 if p.success else 100.0) + err + 0.1 * (1.0 - share)  # the whole flow followed first
+            cost, enough = grasp_plan_cost(p, len(points))  # the whole flow followed first
             if best is None or cost < best[0]:
                 best = (cost, GraspPlan(p, int(gi), np.asarray(r_pre.q), np.asarray(r_g.q), (int(t0), int(t1))))
-            if p.success and err < 0.01 and share == 1.0:
+            if enough:
                 break
         else:
             continue

@@ -98,8 +98,7 @@ class ActorPolicy:
             with np.load(path, allow_pickle=False) as z:
                 if str(z["format"]) != _FORMAT:
                     raise ValueError(f"{path}: not a d2f actor file (format {str(z['format'])!r})")
-                n = int(z["layers"])
-                weights = [(z[f"W{i}"].astype(np.float64), z[f"b{i}"].astype(np.float64)) for i in range(n + 1)]
+                weights = cls.from_arrays(z).weights
         except (OSError, KeyError, EOFError, ValueError) as e:
             if str(e).startswith(f"{path}:"):
                 raise

@@ -34,13 +34,18 @@ import numpy as np
 
 from d2f._extras import require
 
-__all__ = ["SAC_HYPERPARAMETERS", "evaluate", "load_policy", "make_env", "train", "validate"]
+__all__ = ["SAC_HYPERPARAMETERS", "eval_door_seed", "evaluate", "load_policy", "make_env", "train", "validate"]
 
 # paper appendix, Table "SAC Hyperparameters for Open Door Task"
 SAC_HYPERPARAMETERS = {"learning_rate": 3e-4, "gamma": 0.99, "batch_size": 256, "buffer_size": 1_000_000, "tau": 0.005,
                        "target_update_interval": 1, "policy_kwargs": {"net_arch": [256, 256]}}
 EVAL_SEED_BASE = 2**30  # door seeds of evaluation episodes; training draws below it
 VALIDATION_SEED = 2  # `train`'s model selection rolls out on evaluation seed 2's doors (the table: seed 1)
+
+
+def eval_door_seed(seed: int, i: int) -> int:
+    """The door seed of episode ``i`` of evaluation seed ``seed`` (at and above `EVAL_SEED_BASE`)."""
+    return EVAL_SEED_BASE + int(seed) * 10_000 + int(i)
 
 
 def _versions() -> dict:
@@ -241,8 +246,8 @@ def evaluate(embodiment: str, reward: str, episodes: int, seed: int, out: str | 
 
         it = tqdm(it, desc=f"eval {embodiment}/{reward}", unit="episode")
     for i in it:
-        door_seed = EVAL_SEED_BASE + int(seed) * 10_000 + i
-        rows.append(_rollout(env, model, door_seed, horizon, frames if i < video_episodes else None, video_every))
+        rows.append(_rollout(env, model, eval_door_seed(seed, i), horizon, frames if i < video_episodes else None,
+                             video_every))
     results = {"embodiment": embodiment, "reward": reward, "episodes": len(rows),
                "successes": int(sum(r["success"] for r in rows)),
                "mean_hinge_deg": round(float(np.mean([r["final_hinge_deg"] for r in rows])), 3) + 0.0 if rows else 0.0,
@@ -279,7 +284,7 @@ def validate(embodiment: str, policy, episodes: int, seed: int = VALIDATION_SEED
     deterministically on the evaluation doors of ``seed`` (as `evaluate`, without a reward or a video):
     {"successes", "mean_hinge_deg" (final angle), "mean_max_hinge_deg"}."""
     env = make_env(embodiment, None, horizon=horizon) if env is None else env
-    rows = [_rollout(env, policy, EVAL_SEED_BASE + int(seed) * 10_000 + i, horizon) for i in range(int(episodes))]
+    rows = [_rollout(env, policy, eval_door_seed(seed, i), horizon) for i in range(int(episodes))]
     return {"successes": int(sum(r["success"] for r in rows)),
             "mean_hinge_deg": round(float(np.mean([r["final_hinge_deg"] for r in rows])), 3),
             "mean_max_hinge_deg": round(float(np.mean([r["max_hinge_deg"] for r in rows])), 3)}

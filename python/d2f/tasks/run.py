@@ -28,8 +28,8 @@ import numpy as np
 
 from d2f._json import write_json_atomic
 from d2f.pipeline.grasp import flipped
-from d2f.pipeline.plan import (INTERFACES, followed_share, grasp_window, hand_contact_frame, plan_flow, plan_longest,
-                              rigid_inliers, seen_prefix)
+from d2f.pipeline.plan import (INTERFACES, followed_share, grasp_plan_cost, grasp_window, hand_contact_frame, plan_flow,
+                              plan_longest, rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
 
@@ -613,15 +613,14 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
                     continue
                 try:
                     trial, _ = plan_longest(robot, q_g, points, visible, opts.steps, jp, **kw)
-                    plan_ok, err = trial.success, float(np.nanmean(trial.optimisation["mean_point_error"]))
-                    share = followed_share(trial, len(points))
+                    plan_ok = trial.success
+                    plan_cost, enough = grasp_plan_cost(trial, len(points))
                 except ValueError:
-                    trial, plan_ok, err, share = None, False, np.inf, 0.0
-                # a plan that follows more of the flow first (10 cm of point error per flow not followed)
-                cost = (0.0 if plan_ok else 100.0) + err + 0.1 * (1.0 - share) + 0.01 * float(np.abs(q_pre - q_home).sum())
+                    trial, plan_ok, plan_cost, enough = None, False, np.inf, False
+                cost = plan_cost + 0.01 * float(np.abs(q_pre - q_home).sum())  # then the nearer pre-grasp
                 if gi not in found or cost < found[gi][0]:
                     found[gi] = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
-                if plan_ok and err < 0.01 and share == 1.0:
+                if enough:
                     done = True
                     break
             if done:
