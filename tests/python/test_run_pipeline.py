@@ -116,6 +116,43 @@ def test_the_plan_ends_at_the_flows_last_seen_frame():
     _Plan.metadata = {}
     assert followed_share(_Plan(), 8) == 1.0
 
+def test_rigid_inliers_trusts_no_frame_with_too_few_points_or_a_jump():
+    # NovaPlan's switch rule: fewer than 6 points, or a rotation of more than 45 degrees in one frame,
+    # is not the part's motion (an open-oven flow past 50 degrees: 4 or 5 tracks left, "rotations" of
+    # 160-177 degrees, followed by the plan into the door)
+    from d2f.pipeline.plan import rigid_inliers
+
+    rng = np.random.default_rng(3)
+    T, n = 10, 40
+    base = rng.uniform(-0.1, 0.1, size=(n, 3))
+
+    def turned(deg):  # the part turned about z through its centre
+        a = np.radians(deg)
+        R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        return base @ R.T
+
+    pts = np.stack([turned(5.0 * t) for t in range(T)])
+    vis = np.ones((T, n), bool)
+    out = rigid_inliers(pts, vis)
+    np.testing.assert_array_equal(out, vis)  # a part turning 5 degrees a frame keeps every point
+    # frame 4: five tracks left, anywhere (a rigid motion fits them all); frame 6: a 120-degree jump
+    vis4 = vis.copy()
+    vis4[4, 5:] = False
+    pts[4, :5] = rng.uniform(-0.1, 0.1, size=(5, 3))
+    pts[6] = turned(150.0)
+    out = rigid_inliers(pts, vis4)
+    assert not out[4].any() and not out[6].any()
+    assert out[5].all() and out[7].all()  # the frames around them are the part's again
+    # an outlier track (slid onto the hand) is dropped where it leaves the part, the rest kept
+    pts2 = np.stack([turned(5.0 * t) for t in range(T)])
+    pts2[3:, 0] += 0.05
+    out = rigid_inliers(pts2, vis)
+    assert not out[3:, 0].any() and out[:, 1:].all()
+    # a flow of fewer than 6 points has no trusted frame after the first
+    out = rigid_inliers(pts2[:, :5], vis[:, :5])
+    assert out[0].all() and not out[1:].any()
+
+
 def test_a_flow_without_visible_points_fails_honestly(tmp_path, monkeypatch):
     from d2f.flow import motion, track
 

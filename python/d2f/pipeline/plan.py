@@ -157,17 +157,27 @@ def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, ma
 
 
 def rigid_inliers(points: np.ndarray, visible: np.ndarray, *, tol_m: float = 0.012, hypotheses: int = 64,
-                  seed: int = 0) -> np.ndarray:
+                  min_points: int = 6, max_step_deg: float = 45.0, seed: int = 0) -> np.ndarray:
     """visible ∧ (the point moves with the part's dominant rigid motion): per frame, the rigid transform
     from frame 0 with the most points within ``tol_m`` (RANSAC over 3-point Kabsch fits, refit on its
     inliers); points farther from it are invisible there. The rigid-grasp model (paper Sec. III-C) moves
-    the grasped part rigidly: a track that slid onto the hand or the background is not of the part."""
+    the grasped part rigidly: a track that slid onto the hand or the background is not of the part.
+
+    A frame whose motion cannot be trusted keeps no point (NovaPlan's switch rule, the anchor of the
+    flow-health checks): fewer than ``min_points`` (6) inliers — three to five points fit some rigid
+    motion whatever they are — or a rotation more than ``max_step_deg`` (45°) from the last trusted
+    frame's. The plan then passes such frames on its smoothness (paper, Real-World Results: "the
+    planned end-effector poses smoothly move between areas of high point visibility") and
+    `seen_prefix` ends it at the last trusted frame."""
     T, n = visible.shape
     out = visible.copy()
     rng = np.random.default_rng(seed)
+    R_last = np.eye(3)
+    cos_step = np.cos(np.radians(max_step_deg))
     for t in range(1, T):
         m = np.nonzero(visible[0] & visible[t])[0]
-        if len(m) < 4:
+        if len(m) < max(4, min_points):
+            out[t] = False
             continue
         a, b = points[0, m], points[t, m]
         best = None
@@ -179,10 +189,15 @@ def rigid_inliers(points: np.ndarray, visible: np.ndarray, *, tol_m: float = 0.0
             inl = np.linalg.norm(a @ R.T + c - b, axis=1) <= tol_m
             if best is None or inl.sum() > best.sum():
                 best = inl
-        if best is None or best.sum() < 3:
+        if best is None or best.sum() < max(3, min_points):
+            out[t] = False
             continue
         R, c = _kabsch(a[best], b[best])
         inl = np.linalg.norm(a @ R.T + c - b, axis=1) <= tol_m
+        if inl.sum() < min_points or (np.trace(R @ R_last.T) - 1.0) / 2.0 < cos_step:
+            out[t] = False  # too few points to trust, or a jump no part makes in one frame
+            continue
+        R_last = R
         out[t, m[~inl]] = False
     return out
 
