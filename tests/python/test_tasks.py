@@ -69,3 +69,34 @@ def test_file_generator_reads_frames(tmp_path):
     assert v.frames.shape == (6, 24, 32, 3) and v.fps == 5
     with pytest.raises(ValueError, match="at least 2 frames"):
         video.Video(frames=frames[:1], fps=5)
+
+
+def test_back_out_frees_a_hand_whose_straight_way_out_is_blocked():
+    # the end of a 68-degree oven opening (a scene variant, README "Open Oven, before and after the
+    # door"): the elbow at -3.06 of -3.07 rad, where the full-pose IK of even a 1 cm step back fails;
+    # with the orientation free the hand slides back along its approach instead of the shoulder lift
+    # that dragged the door shut
+    import d2f
+    import d2f.sim as sim
+    from d2f.tasks.execute import Driver, IkFailure
+
+    world = sim.World.from_scene("bread_in_bowl", 0)
+    robot = d2f.RobotModel.from_urdf(d2f.robots.path("franka_panda"), "panda_link0", "panda_grasptarget")
+    q = np.array([-0.27, 0.15, -0.21, -3.06, 2.35, 1.95, -0.82])
+    world.set_robot_q(q)
+    driver = Driver(world, robot, None, 0.0)
+    T0 = np.asarray(robot.fk(q))
+    away = T0.copy()
+    away[:3, 3] -= 0.06 * T0[:3, 2]
+    with pytest.raises(IkFailure):
+        driver.line(T0, away, q, steps=6, duration=0.5)
+    moved = driver.back_out(-T0[:3, 2], distance=0.06)
+    T1 = np.asarray(robot.fk(np.asarray(world.robot_q)))
+    d = T1[:3, 3] - T0[:3, 3]
+    assert moved >= 0.05 and float(d @ -T0[:3, 2]) >= 0.04, (moved, d)  # the simulated arm followed it
+    assert np.linalg.norm(np.cross(d, T0[:3, 2])) < 0.015
+    assert np.all(np.asarray(world.robot_q) >= np.asarray(robot.lower)) and np.all(np.asarray(world.robot_q) <= np.asarray(robot.upper))
+    # less headway than min_distance: it does not move at all
+    world.set_robot_q(q)
+    assert driver.back_out(-T0[:3, 2], distance=0.01, min_distance=0.02) == 0.0
+    np.testing.assert_allclose(np.asarray(world.robot_q), q, atol=1e-9)

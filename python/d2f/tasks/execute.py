@@ -78,6 +78,39 @@ class Driver:
         self.follow(_core.JointTrajectory(np.linspace(0.0, duration, len(qs)), qs))
         return q
 
+    def back_out(self, direction, distance: float = 0.06, step: float = 0.01, duration: float = 0.6,
+                 min_distance: float = 0.02) -> float:
+        """Moves the TCP ``distance`` along ``direction`` (base frame) with its orientation left free:
+        damped least squares on the position rows of the Jacobian, ``step`` at a time, within the joint
+        limits (0.02 rad inside them). For a hand with no straight way out (its wrist or elbow at a
+        limit: the full-pose IK of a 1 cm step fails) — sliding back along its own approach frees
+        fingers opened around a handle without dragging it. Follows the steps it found when they reach
+        ``min_distance``; returns how far the TCP was planned to move [m] (0: it did not move)."""
+        d = np.asarray(direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        lo, hi = np.asarray(self.robot.lower) + 0.02, np.asarray(self.robot.upper) - 0.02
+        q = np.asarray(self.world.robot_q, dtype=np.float64).copy()
+        p0 = np.asarray(self.robot.fk(q))[:3, 3]
+        qs, reached = [q.copy()], 0.0
+        for k in range(1, int(round(distance / step)) + 1):
+            target = p0 + k * step * d
+            for _ in range(30):
+                e = target - np.asarray(self.robot.fk(q))[:3, 3]
+                if np.linalg.norm(e) < 1e-4:
+                    break
+                J = np.asarray(self.robot.jacobian(q))[:3]
+                q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e), lo, hi)
+            p = np.asarray(self.robot.fk(q))[:3, 3]
+            along, off = float((p - p0) @ d), float(np.linalg.norm(np.cross(p - p0, d)))
+            if along < reached + 0.5 * step or off > 0.01 or np.abs(q - qs[-1]).max() > 0.3:
+                break  # no headway, drifting sideways, or a jump: stop where it was still straight
+            qs.append(q.copy())
+            reached = along
+        if reached < min_distance:
+            return 0.0
+        self.follow(_core.JointTrajectory(np.linspace(0.0, duration, len(qs)), np.stack(qs)))
+        return reached
+
     def tcp(self) -> np.ndarray:
         """The TCP pose in the robot base frame (what the robot's own kinematics give)."""
         return np.linalg.solve(self._T_base, self.tcp_world())

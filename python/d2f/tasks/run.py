@@ -637,7 +637,9 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
 
 def _retreat(driver, robot, world) -> int:
     """Back out along the approach, then up (clear of a door that falls open); a step the IK cannot do
-    straight is skipped; no straight way out at all: lift the arm back with the shoulder."""
+    straight is skipped; no straight way out at all: back out along the approach with the hand's
+    orientation free (`Driver.back_out`), and only when that cannot either, lift the arm back with the
+    shoulder."""
     from d2f.tasks.execute import IkFailure
 
     back = driver.tcp()
@@ -650,7 +652,10 @@ def _retreat(driver, robot, world) -> int:
             done.append(True)
         except IkFailure:
             done.append(False)
-    if not any(done):
+    if not any(done) and driver.back_out(-back[:3, 2]) == 0.0:
+        # no way out along the approach even with the hand free to turn: lift the arm back with the
+        # shoulder (a last resort: it drags what the open hand still touches — at a 68° oven door, with
+        # the elbow at its limit, this closed the door to 37° before the position-only back-out existed)
         q_now = np.asarray(world.robot_q)
         driver.move_joints(np.clip(q_now + [0.0, -0.35, 0.0, 0.0, 0.0, 0.0, 0.0], robot.lower, robot.upper))
     return int(sum(done))
