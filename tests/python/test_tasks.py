@@ -100,3 +100,9 @@ def test_back_out_frees_a_hand_whose_straight_way_out_is_blocked():
     world.set_robot_q(q)
     assert driver.back_out(-T0[:3, 2], distance=0.01, min_distance=0.02) == 0.0
     np.testing.assert_allclose(np.asarray(world.robot_q), q, atol=1e-9)
+    for bad in ([0.0, 0.0, 0.0], [np.nan, 0.0, 1.0], [1.0, 0.0]):  # never a NaN to the motors
+        with pytest.raises(ValueError, match="direction"):
+            driver.back_out(bad)
+    with pytest.raises(ValueError, match="step"):
+        driver.back_out([0.0, 0.0, 1.0], distance=0.01, step=0.02)
+    np.testing.assert_allclose(np.asarray(world.robot_q), q, atol=1e-9)

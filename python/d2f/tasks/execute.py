@@ -87,6 +87,11 @@ class Driver:
         fingers opened around a handle without dragging it. Follows the steps it found when they reach
         ``min_distance``; returns how far the TCP was planned to move [m] (0: it did not move)."""
         d = np.asarray(direction, dtype=np.float64)
+        if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) < 1e-9:
+            raise ValueError(f"back_out needs a finite, non-zero 3-vector direction, got {np.asarray(direction).tolist()}")
+        if not (np.isfinite(distance) and np.isfinite(step) and 0.0 < step <= distance and duration > 0.0):
+            raise ValueError(f"back_out needs 0 < step <= distance and duration > 0, got step {step}, "
+                             f"distance {distance}, duration {duration}")
         d = d / np.linalg.norm(d)
         lo, hi = np.asarray(self.robot.lower) + 0.02, np.asarray(self.robot.upper) - 0.02
         q = np.asarray(self.world.robot_q, dtype=np.float64).copy()
