@@ -378,7 +378,9 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # release: a rigid object fully; a part no wider than the grasp came in (a finger behind a
             # handle would push the part back)
             world.gripper_open(0.08 if not articulated else min(0.08, width), 0.4)
-            S.execution["retreat_steps_done"] = _retreat(driver, robot, world)
+            S.execution["retreat_steps_done"], backed = _retreat(driver, robot, world)
+            if backed is not None:
+                S.execution["retreat_fallback"] = backed
             driver.step(int(1.0 / world.timestep))
             if closed_on_nothing:
                 S.execution["lost_grasp"] = True
@@ -635,11 +637,11 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
     return [f[1:] for f in (good + rest)][:3]
 
 
-def _retreat(driver, robot, world) -> int:
+def _retreat(driver, robot, world) -> tuple[int, str | None]:
     """Back out along the approach, then up (clear of a door that falls open); a step the IK cannot do
     straight is skipped; no straight way out at all: back out along the approach with the hand's
     orientation free (`Driver.back_out`), and only when that cannot either, lift the arm back with the
-    shoulder."""
+    shoulder. Returns the straight steps done and, when none was, the fallback taken."""
     from d2f.tasks.execute import IkFailure
 
     back = driver.tcp()
@@ -652,10 +654,14 @@ def _retreat(driver, robot, world) -> int:
             done.append(True)
         except IkFailure:
             done.append(False)
-    if not any(done) and driver.back_out(-back[:3, 2]) == 0.0:
-        # no way out along the approach even with the hand free to turn: lift the arm back with the
-        # shoulder (a last resort: it drags what the open hand still touches — at a 68° oven door, with
-        # the elbow at its limit, this closed the door to 37° before the position-only back-out existed)
-        q_now = np.asarray(world.robot_q)
-        driver.move_joints(np.clip(q_now + [0.0, -0.35, 0.0, 0.0, 0.0, 0.0, 0.0], robot.lower, robot.upper))
-    return int(sum(done))
+    if any(done):
+        return int(sum(done)), None
+    backed = driver.back_out(-back[:3, 2])
+    if backed > 0.0:
+        return 0, f"backed out {100 * backed:.1f} cm along the approach, the hand free to turn"
+    # no way out along the approach even with the hand free to turn: lift the arm back with the
+    # shoulder (a last resort: it drags what the open hand still touches — at a 68° oven door, with
+    # the elbow at its limit, this closed the door to 37° before the position-only back-out existed)
+    q_now = np.asarray(world.robot_q)
+    driver.move_joints(np.clip(q_now + [0.0, -0.35, 0.0, 0.0, 0.0, 0.0, 0.0], robot.lower, robot.upper))
+    return 0, "lifted the arm back with the shoulder"
