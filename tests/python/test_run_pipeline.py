@@ -169,12 +169,17 @@ def test_a_flow_without_visible_points_fails_honestly(tmp_path, monkeypatch):
 
 
 def test_an_unreachable_grasp_fails_honestly(tmp_path, monkeypatch):
-    from d2f.tasks import execute
+    import d2f.tasks.run as tr
 
-    def no_ik(self, pose, seed):
-        raise execute.IkFailure("no IK solution (test)")
+    real_grasps = tr._grasps
 
-    monkeypatch.setattr(execute.Driver, "ik", no_ik)
+    def far_grasps(*a, **k):  # every candidate 3 m further out: out of the arm's reach (the real IK says so)
+        gs, articulated = real_grasps(*a, **k)
+        gs.poses = np.array(gs.poses, dtype=np.float64)
+        gs.poses[:, 0, 3] += 3.0
+        return gs, articulated
+
+    monkeypatch.setattr(tr, "_grasps", far_grasps)
     s = run_task("bread_in_bowl", 1, None, SMALL)
     assert s["success"] is False and s["stage"] == "approach" and "reachable" in s["reason"]
 

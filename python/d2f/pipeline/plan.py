@@ -6,9 +6,11 @@ Robot-side only: flow points, the grasp and the robot model, all in the robot ba
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["INTERFACES", "grasp_window", "hand_contact_frame", "interface_track", "plan_flow", "plan_longest",
+__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_window", "hand_contact_frame", "interface_track", "plan_flow", "plan_longest",
            "with_approach"]
 
 INTERFACES = ("flow", "avdc", "rigvid")  # ours, and the paper's two baselines (Sec. IV, Table "Comparisons ...")
@@ -120,6 +122,87 @@ def grasp_plan_cost(plan, frames: int) -> tuple[float, bool]:
     share = followed_share(plan, frames)
     cost = (0.0 if plan.success else 100.0) + err + 0.1 * (1.0 - share)
     return cost, bool(plan.success and err < 0.01 and share == 1.0)
+
+
+@dataclass
+class GraspChoice:
+    """One grasp tried by `grasp_plans`: its TCP pose ``pose`` (4, 4; the candidate or its flip), the
+    pre-grasp ``pre`` 10 cm back along its approach, their IK solutions ``q_pre`` and ``q_grasp``, its
+    ``index`` in the grasp set, the `plan_longest` plan from ``q_grasp`` (None when the planner refused
+    the flow) and the ``cost`` it was ranked by (`grasp_plan_cost` plus 0.01 per rad of the pre-grasp
+    from the start)."""
+
+    pose: np.ndarray
+    pre: np.ndarray
+    q_pre: np.ndarray
+    q_grasp: np.ndarray
+    index: int
+    plan: object
+    cost: float
+
+    @property
+    def works(self) -> bool:
+        """Its flow-following plan is ``ok`` (a cost under 1: 100 is added to a plan that is not)."""
+        return self.plan is not None and self.cost < 1.0
+
+
+# IK seeds besides the start and the start with the shoulder turned to the grasp: the wrist and elbow
+# elsewhere in their range (the 7th degree of freedom decides how far the wrist can turn with the part)
+_SEED_MOVES = ((0, 0, 0, 0.4, 0, -0.8, 0), (0, 0, 0.6, 0, -0.6, -0.5, 0), (0, 0, -0.6, 0, 0.6, -0.5, 0))
+
+
+def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan: dict, *, want: int = 3,
+                **options) -> list[GraspChoice]:
+    """The grasps to try, best first: for each grasp in ``grasps.order`` (a `d2f.pipeline.grasp.GraspSet`)
+    and each IK seed (``q_start``, it with the shoulder turned to the first grasp, and three wrist and
+    elbow postures from each) the candidate and its flip whose pre-grasp and grasp have IK solutions,
+    and the `plan_longest` plan of the flow (``points``/``visible``, robot base frame) from the grasp;
+    per grasp the cheapest (`grasp_plan_cost`, then the nearer pre-grasp), stopping at one that follows
+    the whole flow within 1 cm; no further grasps once ``want`` of them work. Returns at most ``want``
+    choices: those that work, the ones following the most of the flow first (in the order among
+    equals), then the others by cost; empty when no grasp in the order is reachable. Used by ``d2f run``
+    (`d2f.tasks.run`, which tries them in turn with the fingers' feel) and ``d2f plan``
+    (`d2f.pipeline.run.plan_from_grasps`, which takes the first)."""
+    from d2f.pipeline.grasp import flipped
+
+    q_start = np.asarray(q_start, dtype=np.float64)
+    G0 = np.asarray(grasps.poses[grasps.chosen])
+    facing = q_start.copy()
+    facing[0] = np.arctan2(G0[1, 3], G0[0, 3])  # the shoulder turned towards the grasp
+    seeds = [q_start, facing] + [base + np.asarray(d) for base in (q_start, facing) for d in _SEED_MOVES]
+    found: dict[int, GraspChoice] = {}
+    for gi in grasps.order:
+        if sum(f.works for f in found.values()) >= want:
+            break  # enough grasps with a working plan to try
+        pose = np.asarray(grasps.poses[gi], dtype=np.float64)
+        done = False
+        for seed_q in seeds:
+            for cand in (pose, flipped(pose)):
+                pre = cand.copy()
+                pre[:3, 3] -= 0.10 * cand[:3, 2]
+                r_pre = robot.ik(pre, seed_q)
+                if not r_pre.success:
+                    continue
+                r_g = robot.ik(cand, np.asarray(r_pre.q))
+                if not r_g.success:
+                    continue
+                q_pre, q_g = np.asarray(r_pre.q), np.asarray(r_g.q)
+                try:
+                    trial, _ = plan_longest(robot, q_g, points, visible, steps, joint_plan, **options)
+                    plan_cost, done = grasp_plan_cost(trial, len(points))  # the whole flow followed first
+                except ValueError:
+                    trial, plan_cost, done = None, np.inf, False
+                cost = plan_cost + 0.01 * float(np.abs(q_pre - q_start).sum())  # then the nearer pre-grasp
+                if gi not in found or cost < found[gi].cost:
+                    found[int(gi)] = GraspChoice(cand, pre, q_pre, q_g, int(gi), trial, cost)
+                if done:
+                    break
+            if done:
+                break
+    good = [found[gi] for gi in grasps.order if gi in found and found[gi].works]
+    good.sort(key=lambda f: -followed_share(f.plan, len(points)))  # stable: the order among equals
+    rest = sorted((f for f in found.values() if not f.works), key=lambda f: f.cost)
+    return (good + rest)[:want]
 
 
 def plan_longest(robot, q0, points, visible, steps: int, joint_plan: dict, *, max_error_m: float = 0.015,

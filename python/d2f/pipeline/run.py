@@ -4,8 +4,8 @@ box or mask → ``flow.npz``, ``grasps.json``, ``plan.npz``, ``plan.d2ftraj`` (f
 
 Stages, each a saved value: `d2f.observation.Observation.from_files` → `d2f.pipeline.flow.perceive_flow`
 → `d2f.pipeline.grasp.grasp_set` → :func:`plan_from_grasps` (IK of the grasp and its pre-grasp from
-``q0``, the rigid-grasp plan from the grasp configuration over the longest prefix of the flow the arm
-can follow). Bad input raises ValueError / FileNotFoundError before anything is written; a run that
+``q0`` and seeds around it, the rigid-grasp plan from the grasp configuration over the longest prefix of
+the flow the arm can follow; the grasp chosen as ``d2f run`` chooses it, `d2f.pipeline.plan.grasp_plans`). Bad input raises ValueError / FileNotFoundError before anything is written; a run that
 ends short (no grasp, no plan) writes what it has and a summary that says why.
 """
 
@@ -62,13 +62,12 @@ class GraspPlan:
 
 
 def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float = 0.3, max_evaluations: int | None = None):
-    """The first grasp in ``grasps.order`` (either finger order) whose pre-grasp and grasp have IK
-    solutions from ``q0`` and whose flow-following plan is ``ok`` over the whole flow; else the best
-    attempt (``ok`` first, then the most of the flow followed, then the point error).
-    Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when no grasp
-    in the order is reachable."""
-    from d2f.pipeline.grasp import flipped
-    from d2f.pipeline.plan import grasp_plan_cost, grasp_window, hand_contact_frame, plan_longest, rigid_inliers, seen_prefix
+    """The grasp `d2f.pipeline.plan.grasp_plans` ranks first (as ``d2f run`` chooses in simulation: of
+    up to three grasps in ``grasps.order`` whose flow-following plan works, the one following the most
+    of the flow; else the best attempt), its pre-grasp and grasp solved from ``q0`` and a few IK seeds
+    around it. Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when
+    no grasp in the order is reachable or the planner refused the flow for each."""
+    from d2f.pipeline.plan import grasp_plans, grasp_window, hand_contact_frame, rigid_inliers, seen_prefix, with_approach
 
     t_hand = grasps.info.get("timestep")
     if t_hand is None:
@@ -79,34 +78,10 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     points, visible = seen_prefix(flow.points[keep], fvis[keep])  # nothing to follow after the last seen frame
     jp = {"velocity_scale": speed, "acceleration_scale": speed}
     kw = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
-    best = None
-    for gi in grasps.order:
-        for G in (np.asarray(grasps.poses[gi]), flipped(grasps.poses[gi])):
-            pre = G.copy()
-            pre[:3, 3] -= 0.10 * G[:3, 2]
-            r_pre = robot.ik(pre, q0)
-            if not r_pre.success:
-                continue
-            r_g = robot.ik(G, np.asarray(r_pre.q))
-            if not r_g.success:
-                continue
-            try:
-                p, _ = plan_longest(robot, np.asarray(r_g.q), points, visible, steps, jp, **kw)
-            except ValueError:
-                continue
-            cost, enough = grasp_plan_cost(p, len(points))  # the whole flow followed first
-            if best is None or cost < best[0]:
-                best = (cost, GraspPlan(p, int(gi), np.asarray(r_pre.q), np.asarray(r_g.q), (int(t0), int(t1))))
-            if enough:
-                break
-        else:
-            continue
-        break
+    best = next((c for c in grasp_plans(robot, grasps, points, visible, q0, steps, jp, **kw) if c.plan is not None), None)
     if best is None:
         return None
-    gp = best[1]
-    from d2f.pipeline.plan import with_approach
-
+    gp = GraspPlan(best.plan, best.index, best.q_pre, best.q_grasp, (int(t0), int(t1)))
     # the plan starts where the arm is, never with a jump (issue 14)
     gp.plan = with_approach(robot, gp.plan, q0, via=(gp.q_pre,), speed=speed)
     return gp

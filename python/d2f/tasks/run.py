@@ -27,9 +27,8 @@ from typing import Any
 import numpy as np
 
 from d2f._json import write_json_atomic
-from d2f.pipeline.grasp import flipped
-from d2f.pipeline.plan import (INTERFACES, followed_share, grasp_plan_cost, grasp_window, hand_contact_frame, plan_flow,
-                              plan_longest, rigid_inliers, seen_prefix)
+from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_window, hand_contact_frame, plan_flow, plan_longest,
+                              rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
 
@@ -585,56 +584,14 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
 
 
 def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict):
-    """Up to three grasps (in the order; each with its flip and an IK seed) whose flow-following plan
-    from the grasp works (kinematically, before moving), then the nearer pre-grasp. Returns a list of
-    (G, pre, q_pre, index, q_grasp, the trial plan or None), the one to try first first."""
-    from d2f.tasks.execute import IkFailure
-
-    q_home = np.asarray(driver.world.robot_q)
-    G0 = np.asarray(grasps.poses[grasps.chosen])
-    # IK seeds: the start, and a few arm postures with the wrist and elbow elsewhere in their range (the
-    # 7th degree of freedom decides how far the wrist can turn with the part)
-    facing = q_home.copy()
-    facing[0] = np.arctan2(G0[1, 3], G0[0, 3])  # the shoulder turned towards the grasp
-    moves = ([0, 0, 0, 0.4, 0, -0.8, 0], [0, 0, 0.6, 0, -0.6, -0.5, 0], [0, 0, -0.6, 0, 0.6, -0.5, 0])
-    seeds = [q_home, facing] + [base + np.asarray(d) for base in (q_home, facing) for d in moves]
-    found: dict[int, tuple] = {}
-    for gi in grasps.order:
-        if len([f for f in found.values() if f[0] < 1.0]) >= 3:
-            break  # three grasps with a working plan are enough to try
-        pose = np.asarray(grasps.poses[gi])
-        for seed_q in seeds:
-            done = False
-            for cand in (pose, flipped(pose)):
-                pre = cand.copy()
-                pre[:3, 3] -= 0.10 * cand[:3, 2]
-                try:
-                    q_pre = driver.ik(pre, seed_q)
-                    q_g = driver.ik(cand, q_pre)
-                except IkFailure:
-                    continue
-                try:
-                    trial, _ = plan_longest(robot, q_g, points, visible, opts.steps, jp, **kw)
-                    plan_ok = trial.success
-                    plan_cost, enough = grasp_plan_cost(trial, len(points))
-                except ValueError:
-                    trial, plan_ok, plan_cost, enough = None, False, np.inf, False
-                cost = plan_cost + 0.01 * float(np.abs(q_pre - q_home).sum())  # then the nearer pre-grasp
-                if gi not in found or cost < found[gi][0]:
-                    found[gi] = (cost, cand, pre, q_pre, gi, q_g, trial if plan_ok else None)
-                if enough:
-                    done = True
-                    break
-            if done:
-                break
-    if not found:
+    """Up to three grasps whose flow-following plan from the grasp works (kinematically, before
+    moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses).
+    Returns a list of (G, pre, q_pre, index, q_grasp, the trial plan or None), the one to try first
+    first."""
+    choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp, **kw)
+    if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
-    # the grasps with a working plan (within 1 cm of the flow), those following the most of the flow
-    # first and in the order among equals, then the others by cost
-    good = [found[gi] for gi in grasps.order if gi in found and found[gi][0] < 1.0]
-    good.sort(key=lambda f: -followed_share(f[6], len(points)))
-    rest = sorted((f for f in found.values() if f[0] >= 1.0), key=lambda f: f[0])
-    return [f[1:] for f in (good + rest)][:3]
+    return [(c.pose, c.pre, c.q_pre, c.index, c.q_grasp, c.plan if c.works else None) for c in choices]
 
 
 def _retreat(driver, robot, world) -> tuple[int, str | None]:
