@@ -249,3 +249,34 @@ def test_the_movable_part_is_found_from_the_flow_alone():
         body = oracle.mask("oven") & ~door
     assert (part & door).sum() > 0.8 * part.sum()  # what moves is the door
     assert (part & body).sum() < 0.1 * part.sum()
+
+
+def test_grasp_plans_ranks_the_grasps_that_can_follow_the_flow_first():
+    # d2f run and d2f plan choose their grasp here: an unreachable grasp is passed over, the reachable
+    # ones are ranked by how much of the flow their plan follows, and none reachable gives none
+    from d2f.pipeline.grasp import GraspSet
+    from d2f.pipeline.plan import grasp_plans
+    from d2f.pipeline.run import READY_Q, load_robot
+
+    robot = load_robot()
+    G = np.asarray(robot.fk(READY_Q))
+    G[:3, 3] += [0.1, 0.0, -0.15]  # in front of and below the ready hand
+    far = G.copy()
+    far[0, 3] += 3.0
+    T, n = 8, 12
+    body = G[:3, 3] + np.random.default_rng(1).uniform(-0.03, 0.03, size=(n, 3))
+    pts = body[None] + np.linspace(0.0, 0.08, T)[:, None, None] * np.array([0.0, 0.0, 1.0])  # lifted 8 cm
+    vis = np.ones((T, n), bool)
+    k = 3
+    gs = GraspSet(poses=np.stack([far, G, G]), widths=np.full(k, 0.05), scores=np.zeros(k), views=["top"] * k,
+                  order=[0, 1, 2], reasons=[""] * k)
+    jp = {"velocity_scale": 0.3, "acceleration_scale": 0.3}
+    choices = grasp_plans(robot, gs, pts, vis, READY_Q, 16, jp)
+    assert [c.index for c in choices] == [1, 2]  # the far one has no IK solution, the others keep their order
+    best = choices[0]
+    assert best.works and best.plan.success and robot.within_limits(best.q_grasp)
+    np.testing.assert_allclose(np.asarray(robot.fk(best.q_grasp))[:3, 3], best.pose[:3, 3], atol=1e-3)
+    np.testing.assert_allclose(best.pre[:3, 3], best.pose[:3, 3] - 0.10 * best.pose[:3, 2], atol=1e-9)
+    assert [c.index for c in grasp_plans(robot, gs, pts, vis, READY_Q, 16, jp, want=1)] == [1]
+    gs.poses = np.stack([far, far, far])
+    assert grasp_plans(robot, gs, pts, vis, READY_Q, 16, jp) == []
