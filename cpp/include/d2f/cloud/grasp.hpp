@@ -45,7 +45,8 @@ struct GraspOptions {
   /// hand collision box ends 7.6 mm past the roots (at TCP − 39 mm): 0.0076 models the hand as the
   /// simulator has it. The default 0 keeps the earlier model: with the TCP at its fixed 15 mm depth,
   /// 0.0076 rejects drawer-handle grasps that work (Open Drawer seeds 1000–1009 non-oracle: 9/10 →
-  /// 8/10; Open Oven unchanged at 1/10), and no shallower depth is tried yet.
+  /// 8/10; Open Oven unchanged, then at 1/10, measured before the flow-trust rule of
+  /// `d2f.pipeline.plan.rigid_inliers`), and no shallower depth is tried yet.
   double palm_reach = 0.0;
   double palm_width = 0.20;           ///< [m] along y
   double palm_breadth = 0.065;        ///< [m] along x
