@@ -114,6 +114,41 @@ def test_background_homography_measures_a_camera_pan():
     np.testing.assert_allclose(Hs[-1][:2, :2], np.eye(2), atol=0.02)
 
 
+BIG = _texture(120, 160, 5, (230, 90, 40))  # an object that fills the middle of the view (an oven)
+
+
+@pytest.mark.parametrize("colour", [(200, 160, 120), (90, 170, 90)], ids=["skin", "green"])
+def test_something_sweeping_through_the_background_is_not_the_camera(colour):
+    # a still camera; a big object leaves only the image's edges as background, and a tall patch
+    # sweeps into one of them and stays (a dreamed hand reaching for an oven): it carries most of the
+    # background grid with it. A skin-coloured one is left out of the grid; any other is undone by
+    # the frame-0 anchor (the still camera explains the textured background better than the chain)
+    T, thing = 30, _texture(240, 120, 2, colour)
+    frames = []
+    for t in range(T):
+        img = BG.copy()
+        img[60:180, 80:240] = BIG
+        x = min(-120 + 12 * t, 0)  # in from the left, 12 px per frame, then at rest
+        if x + 120 > 0:
+            img[:, 0:x + 120] = thing[:, -x:]
+        frames.append(img)
+    frames = np.stack(frames)
+    q = np.array([[u, v] for u in (90.0, 130.0, 170.0, 210.0, 230.0) for v in (70.0, 110.0, 150.0, 170.0)])
+    tr = MotionTracker()
+    tracks, vis = tr.track(frames, q)
+    Hc = tr.diagnostics["camera_homographies"]
+    corners = np.array([[0, 0, 1], [W, 0, 1], [0, H, 1], [W, H, 1]], float)
+    moved = corners @ Hc[-1].T
+    drift = np.abs(moved[:, :2] / moved[:, 2:3] - corners[:, :2]).max()
+    assert drift < 1.0, f"the still camera moved {drift:.1f} px by frame {T - 1}"
+    from d2f.flow.health import assess
+
+    mask0 = np.zeros((H, W), bool)
+    mask0[60:180, 80:240] = True
+    rep = assess(frames, tracks, vis, mask0, camera_homographies=Hc)
+    assert rep.checks["camera_motion"].severity == "ok", rep.checks["camera_motion"].reason
+
+
 def test_mask_gives_the_support_points():
     frames, Ms = _video(lambda t: _render((120 + t, 120), 0.0), 6)
     mask = np.zeros((H, W), bool)

@@ -51,7 +51,9 @@ seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame
    stays occluded: on the microwave clips the door's free edge, lost as the door swings shut, came
    back on the counter's edge that then stood where it had been (``anchor_px=None``: the old rule).
 7. **Camera motion.** The flow on a grid of about ``background`` pixels (outside the object's current
-   region, dilated by half its size) gives a RANSAC homography per step; their product, frame 0 → t,
+   region, dilated by half its size, and off a hand: skin now where there was none at frame 0) gives a
+   RANSAC homography per step, taken when at least half of those pixels agree with it (else something
+   moving through the background made it, and the camera stood); their product, frame 0 → t,
    is in ``diagnostics["camera_homographies"]`` (used by `d2f.flow.health`'s camera check) and
    carries points without object support. ``diagnostics["appearance_change"]`` (T,) is, per frame,
    the share of the points seen before and followed by the flow whose colour left their frame-0 colour
@@ -103,6 +105,35 @@ def _masked_median(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
     m = 0.5 * (x[rows, lo] + x[rows, hi])
     m[cnt == 0] = np.nan
     return m
+
+
+TEXTURE_GRADIENT = 40.0  # 3x3 Sobel magnitude [grey levels]: background texture that shows a camera's motion
+
+
+def _background_explained(g0: np.ndarray, cur: np.ndarray, Hw: np.ndarray, region: np.ndarray, tex0: np.ndarray,
+                          margin: float = 0.8, min_pixels: int = 50) -> bool:
+    """Whether the camera motion ``Hw`` (3, 3; working px, frame 0 → now) may stand: False when the
+    still camera explains the grey image ``cur`` clearly better — the median absolute grey difference
+    to frame 0 ``g0`` over the textured background (``tex0`` at frame 0 or where ``Hw`` moves it,
+    outside ``region``, inside the moved frame) under ``margin`` × that of frame 0 moved by ``Hw``.
+    With fewer than ``min_pixels`` such pixels there is nothing to judge by and it stands."""
+    h, w = g0.shape
+    corners = np.array([[0, 0, 1], [w, 0, 1], [0, h, 1], [w, h, 1]], np.float64) @ np.asarray(Hw).T
+    with np.errstate(all="ignore"):
+        shift = np.abs(corners[:, :2] / corners[:, 2:3] - [[0, 0], [w, 0], [0, h], [w, h]]).max()
+    if shift < 0.5:  # under half a pixel: nothing to tell apart
+        return True
+    pred = cv2.warpPerspective(g0, Hw, (w, h), flags=cv2.INTER_LINEAR)
+    code = cv2.warpPerspective(tex0.astype(np.uint8) + 1, Hw, (w, h), flags=cv2.INTER_NEAREST)  # 0 outside, 2 textured
+    m = (tex0 | (code == 2)) & (code > 0) & ~region
+    m[1::2] = False  # every other pixel is plenty for a median
+    m[:, 1::2] = False
+    if int(m.sum()) < min_pixels:
+        return True
+    c = cur[m].astype(np.int16)
+    moved = float(np.median(np.abs(pred[m].astype(np.int16) - c)))
+    still = float(np.median(np.abs(g0[m].astype(np.int16) - c)))
+    return not still < margin * moved
 
 
 def _hull_mask(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -332,8 +363,12 @@ class MotionTracker:
             return to_lab(patch).mean(axis=1), skin
 
         prev = gray(frames[0])
+        g0 = prev                                                              # frame 0, working px
+        gx, gy = cv2.Sobel(g0, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g0, cv2.CV_32F, 0, 1, ksize=3)
+        tex0 = np.hypot(gx, gy) >= TEXTURE_GRADIENT                           # where a camera's motion would show
         ref = self._patches(prev, P * scale)                                   # last seen patch per point
         colour0, skin0 = colour(frames[0], P * scale)                          # its colour at frame 0
+        bg_skin0 = colour(frames[0], bg_grid)[1] >= 0.2 if self.hand_mask else None  # skin-like background at frame 0
         colour_last = colour0.copy()                                           # its last seen colour
         skin0 = skin0 >= 0.2  # a point with any skin-like colour at frame 0 is not judged by the hand test
         streak = started.astype(np.int64)                                      # frames seen in a row
@@ -385,6 +420,8 @@ class MotionTracker:
             obj_now = cv2.dilate(obj_now, np.ones((3, 3), np.uint8), iterations=dil).astype(bool)
             gi = np.round(bg_grid).astype(int)
             bgk = ~obj_now[np.clip(gi[:, 1], 0, size[1] - 1), np.clip(gi[:, 0], 0, size[0] - 1)]
+            if bg_skin0 is not None:  # nor a hand that has come into the background (skin where there was none)
+                bgk &= ~((colour(frames[t - 1], bg_grid)[1] >= 0.6) & ~bg_skin0)
             Hs = np.eye(3)
             if self.flow != "dis":
                 bgk &= np.all(np.isfinite(bg_disp), axis=1)
@@ -392,13 +429,23 @@ class MotionTracker:
                 src = bg_grid[bgk]
                 dst = src + (bilinear(fwd, src.astype(np.float64)) if self.flow == "dis" else bg_disp[bgk]).astype(np.float32)
                 Hm, inl = cv2.findHomography(src, dst, cv2.RANSAC, 1.0)
-                if Hm is not None and np.all(np.isfinite(Hm)):
+                # the camera moves the whole background: a homography that half of it does not agree
+                # with is something moving through it (a hand, a swinging part), and the camera stood
+                if Hm is not None and np.all(np.isfinite(Hm)) and int(inl.sum()) >= max(8, 0.5 * len(src)):
                     S = np.diag([scale[0], scale[1], 1.0])
                     Hs = np.linalg.inv(S) @ Hm @ S                             # full-resolution pixels
                 counts["background"].append(int(bgk.sum()))
             else:
                 counts["background"].append(0)
             cam_H[t] = Hs @ cam_H[t - 1]
+            if not np.array_equal(cam_H[t], np.eye(3)):
+                # the camera's chain, anchored at frame 0: of "moved by cam_H[t]" and "stood still", the
+                # one that explains frame t's textured background better (a hand that swept through the
+                # background grid for a few steps leaves a chain that explains nothing)
+                Sw = np.diag([scale[0], scale[1], 1.0])
+                if not _background_explained(g0, cur, Sw @ cam_H[t] @ np.linalg.inv(Sw), obj_now, tex0):
+                    Hs = np.linalg.inv(cam_H[t - 1])
+                    cam_H[t] = np.eye(3)
 
             # fallbacks: a similarity of all seen object points, else the background's motion
             ph = np.concatenate([p, np.ones((N, 1))], axis=1) @ Hs.T
