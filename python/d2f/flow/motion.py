@@ -353,22 +353,28 @@ class MotionTracker:
         cam_H = np.tile(np.eye(3), (T, 1, 1))
         counts = {"seen": [int(started[:n].sum())], "reacquired": [0], "background": [0]}
 
-        def colour(rgb, pts_w):
-            # mean CIELAB colour of a 5×5 working-px patch per point (the point's own colour)
-            small = rgb if size == (W, H) else cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-            patch = np.ascontiguousarray(point_patches(small, pts_w, 2).reshape(-1, 25, 3))
+        shrunk: dict[int, np.ndarray] = {}  # frame index → its RGB at working size (the last two)
+
+        def colour(t, pts_w, lab: bool = True):
+            # mean CIELAB colour of a 5×5 working-px patch per point of frame t (the point's own
+            # colour; None without ``lab``) and the share of the patch that is skin
+            if t not in shrunk:
+                if len(shrunk) >= 2:
+                    shrunk.pop(min(shrunk))
+                shrunk[t] = frames[t] if size == (W, H) else cv2.resize(frames[t], size, interpolation=cv2.INTER_AREA)
+            patch = np.ascontiguousarray(point_patches(shrunk[t], pts_w, 2).reshape(-1, 25, 3))
             ycc = cv2.cvtColor(patch, cv2.COLOR_RGB2YCrCb)
             # skin: Chai & Ngan's YCrCb rule (Cr 133–173, Cb 77–127) on most of the patch
             skin = ((ycc[..., 1] >= 133) & (ycc[..., 1] <= 173) & (ycc[..., 2] >= 77) & (ycc[..., 2] <= 127)).mean(axis=1)
-            return to_lab(patch).mean(axis=1), skin
+            return (to_lab(patch).mean(axis=1) if lab else None), skin
 
         prev = gray(frames[0])
         g0 = prev                                                              # frame 0, working px
         gx, gy = cv2.Sobel(g0, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g0, cv2.CV_32F, 0, 1, ksize=3)
         tex0 = np.hypot(gx, gy) >= TEXTURE_GRADIENT                           # where a camera's motion would show
         ref = self._patches(prev, P * scale)                                   # last seen patch per point
-        colour0, skin0 = colour(frames[0], P * scale)                          # its colour at frame 0
-        bg_skin0 = colour(frames[0], bg_grid)[1] >= 0.2 if self.hand_mask else None  # skin-like background at frame 0
+        colour0, skin0 = colour(0, P * scale)                          # its colour at frame 0
+        bg_skin0 = colour(0, bg_grid, lab=False)[1] >= 0.2 if self.hand_mask else None  # skin-like background at frame 0
         colour_last = colour0.copy()                                           # its last seen colour
         skin0 = skin0 >= 0.2  # a point with any skin-like colour at frame 0 is not judged by the hand test
         streak = started.astype(np.int64)                                      # frames seen in a row
@@ -421,7 +427,7 @@ class MotionTracker:
             gi = np.round(bg_grid).astype(int)
             bgk = ~obj_now[np.clip(gi[:, 1], 0, size[1] - 1), np.clip(gi[:, 0], 0, size[0] - 1)]
             if bg_skin0 is not None:  # nor a hand that has come into the background (skin where there was none)
-                bgk &= ~((colour(frames[t - 1], bg_grid)[1] >= 0.6) & ~bg_skin0)
+                bgk &= ~((colour(t - 1, bg_grid, lab=False)[1] >= 0.6) & ~bg_skin0)
             Hs = np.eye(3)
             if self.flow != "dis":
                 bgk &= np.all(np.isfinite(bg_disp), axis=1)
@@ -480,7 +486,7 @@ class MotionTracker:
             recoloured = 0
             if now.any() and (self.colour_de > 0 or self.hand_mask):
                 idx = np.nonzero(now)[0]
-                col, skin = colour(frames[t], p1[idx] * scale)
+                col, skin = colour(t, p1[idx] * scale)
                 skin = skin >= 0.6
                 hand = skin & ~skin0[idx] if self.hand_mask else np.zeros(len(idx), bool)
                 if self.colour_de > 0:
