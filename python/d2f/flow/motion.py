@@ -53,9 +53,11 @@ seen. :class:`MotionTracker` keeps every point alive and decides, frame by frame
 7. **Camera motion.** The flow on a grid of about ``background`` pixels (outside the object's current
    region, dilated by half its size, and off a hand: skin now where there was none at frame 0) gives a
    RANSAC homography per step, taken when at least half of those pixels agree with it (else something
-   moving through the background made it, and the camera stood); their product, frame 0 → t,
-   is in ``diagnostics["camera_homographies"]`` (used by `d2f.flow.health`'s camera check) and
-   carries points without object support. ``diagnostics["appearance_change"]`` (T,) is, per frame,
+   moving through the background made it, and the camera stood); their product, frame 0 → t, is
+   checked against frame 0 and restarts at the identity where the still camera explains frame t's
+   textured background clearly better (`_background_explained`: a hand that carried the grid for a
+   few steps leaves a product that explains nothing). It is in ``diagnostics["camera_homographies"]``
+   (used by `d2f.flow.health`'s camera check) and carries points without object support. ``diagnostics["appearance_change"]`` (T,) is, per frame,
    the share of the points seen before and followed by the flow whose colour left their frame-0 colour
    there (no hand over them): an object that changes appearance in place (the morphing check's evidence,
    which the colour test otherwise hides by calling those points occluded).
@@ -373,7 +375,7 @@ class MotionTracker:
         gx, gy = cv2.Sobel(g0, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g0, cv2.CV_32F, 0, 1, ksize=3)
         tex0 = np.hypot(gx, gy) >= TEXTURE_GRADIENT                           # where a camera's motion would show
         ref = self._patches(prev, P * scale)                                   # last seen patch per point
-        colour0, skin0 = colour(0, P * scale)                          # its colour at frame 0
+        colour0, skin0 = colour(0, P * scale)                                  # its colour at frame 0
         bg_skin0 = colour(0, bg_grid, lab=False)[1] >= 0.2 if self.hand_mask else None  # skin-like background at frame 0
         colour_last = colour0.copy()                                           # its last seen colour
         skin0 = skin0 >= 0.2  # a point with any skin-like colour at frame 0 is not judged by the hand test
