@@ -10,7 +10,7 @@ import numpy as np
 
 from d2f._atomic import write_text_atomic
 
-__all__ = ["plain", "read_json", "write_json_atomic"]
+__all__ = ["finite", "plain", "read_json", "write_json_atomic"]
 
 
 def plain(o):
@@ -22,9 +22,25 @@ def plain(o):
     return str(o)
 
 
+def finite(o):
+    """``o`` with every non-finite number (NaN, ±inf; Python or numpy, in dicts, lists, tuples and
+    arrays) replaced by None: JSON has no NaN, and ``json.dumps`` writes one that strict readers
+    (a browser's ``JSON.parse``, ``jq``) refuse."""
+    if isinstance(o, dict):
+        return {k: finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [finite(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return finite(o.tolist())
+    if isinstance(o, (float, np.floating)):
+        return float(o) if np.isfinite(o) else None
+    return o
+
+
 def write_json_atomic(path: str | Path, obj) -> Path:
-    """Writes ``obj`` as indented JSON to ``path`` atomically (numpy values allowed); returns the path."""
-    return write_text_atomic(path, json.dumps(obj, indent=2, default=plain))
+    """Writes ``obj`` as indented, valid JSON to ``path`` atomically (numpy values allowed; a
+    non-finite number becomes null, `finite`); returns the path."""
+    return write_text_atomic(path, json.dumps(finite(obj), indent=2, default=plain, allow_nan=False))
 
 
 def read_json(path: str | Path, what: str):

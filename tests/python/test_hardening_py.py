@@ -407,3 +407,17 @@ def test_plan_functions_refuse_non_real_arrays(panda):
             plan_rigid_grasp(panda, bad, np.zeros((3, 2, 3)), np.ones((3, 2), bool))
     with pytest.raises(ValueError, match="points"):
         plan_rigid_grasp(panda, READY, np.zeros((3, 2, 3), complex), np.ones((3, 2), bool))
+
+
+def test_json_files_are_valid_json_with_null_for_a_non_finite_number(tmp_path):
+    # json.dumps writes NaN and Infinity, which strict readers (a browser's JSON.parse, jq) refuse
+    import json
+
+    from d2f._json import write_json_atomic
+
+    p = write_json_atomic(tmp_path / "s.json", {"err": float("nan"), "arr": np.array([1.0, np.inf]), "t": (np.float32(-np.inf), 2),
+                                                "ok": np.float64(0.5), "n": np.int64(3)})
+    text = p.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in the file")) == \
+        {"err": None, "arr": [1.0, None], "t": [None, 2], "ok": 0.5, "n": 3}

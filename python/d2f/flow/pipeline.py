@@ -140,8 +140,10 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
                 facing = np.einsum("tni,tni->tn", nt, -pc) / np.linalg.norm(pc, axis=2)
                 visible[:, sel] &= ~(facing < opt.rigid_min_facing)  # NaN normals: not judged
             points[~visible] = np.nan
+        later = np.asarray(rp.reproj_px[1:], dtype=np.float64)
+        later = later[np.isfinite(later)]  # no frame with a pose: no reprojection error to give (None)
         depth_info = {"backend": "rigid-pnp", "frames_with_pose": int(rp.ok.all(axis=1).sum()),
-                      "median_reproj_px": float(np.nanmedian(rp.reproj_px[1:])) if T > 1 else 0.0}
+                      "median_reproj_px": (float(np.median(later)) if len(later) else None) if T > 1 else 0.0}
     else:
         with stage("depth"):
             dv, info = stages.depth.depth(frames, inputs.depth0, progress=progress)
