@@ -353,6 +353,8 @@ class MotionTracker:
         tracks[0] = P
         visible[0] = started
         cam_H = np.tile(np.eye(3), (T, 1, 1))
+        S_work = np.diag([scale[0], scale[1], 1.0])                           # full-resolution → working px
+        S_full = np.linalg.inv(S_work)
         counts = {"seen": [int(started[:n].sum())], "reacquired": [0], "background": [0]}
 
         shrunk: dict[int, np.ndarray] = {}  # frame index → its RGB at working size (the last two)
@@ -440,8 +442,7 @@ class MotionTracker:
                 # the camera moves the whole background: a homography that half of it does not agree
                 # with is something moving through it (a hand, a swinging part), and the camera stood
                 if Hm is not None and np.all(np.isfinite(Hm)) and int(inl.sum()) >= max(8, 0.5 * len(src)):
-                    S = np.diag([scale[0], scale[1], 1.0])
-                    Hs = np.linalg.inv(S) @ Hm @ S                             # full-resolution pixels
+                    Hs = S_full @ Hm @ S_work                                  # full-resolution pixels
                 counts["background"].append(int(bgk.sum()))
             else:
                 counts["background"].append(0)
@@ -450,8 +451,7 @@ class MotionTracker:
                 # the camera's chain, anchored at frame 0: of "moved by cam_H[t]" and "stood still", the
                 # one that explains frame t's textured background better (a hand that swept through the
                 # background grid for a few steps leaves a chain that explains nothing)
-                Sw = np.diag([scale[0], scale[1], 1.0])
-                if not _background_explained(g0, cur, Sw @ cam_H[t] @ np.linalg.inv(Sw), obj_now, tex0):
+                if not _background_explained(g0, cur, S_work @ cam_H[t] @ S_full, obj_now, tex0):
                     Hs = np.linalg.inv(cam_H[t - 1])
                     cam_H[t] = np.eye(3)
 
