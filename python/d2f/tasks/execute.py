@@ -100,10 +100,11 @@ class Driver:
         for k in range(1, int(round(distance / step)) + 1):
             target = p0 + k * step * d
             for _ in range(30):
-                e = target - np.asarray(self.robot.fk(q))[:3, 3]
+                T, J = self.robot.fk_jacobian(q)  # one kinematics pass for the position and its Jacobian
+                e = target - np.asarray(T)[:3, 3]
                 if np.linalg.norm(e) < 1e-4:
                     break
-                J = np.asarray(self.robot.jacobian(q))[:3]
+                J = np.asarray(J)[:3]
                 q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e), lo, hi)
             p = np.asarray(self.robot.fk(q))[:3, 3]
             along, off = float((p - p0) @ d), float(np.linalg.norm(np.cross(p - p0, d)))
