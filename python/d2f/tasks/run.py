@@ -311,7 +311,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # go and the next one tried — proprioception, what the robot's own gripper tells it
             options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw)
             attempts, flips = [], []
-            for G, pre, q_pre, gi, q_g_planned, trial_plan in options:
+            for choice in options:  # `d2f.pipeline.plan.GraspChoice`s
+                G, pre, q_pre, gi = choice.pose, choice.pre, choice.q_pre, choice.index
                 width = float(grasps.widths[gi])
                 contact = width - 2 * GRASP_CLEARANCE
                 world.gripper_open(min(0.08, width), 0.6)  # the candidate's width has its clearance
@@ -348,10 +349,10 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             q0 = np.asarray(world.robot_q)
             try:
                 p, _ = plan_longest(robot, q0, points, visible, opts.steps, jp, **kw)
-                if not p.success and trial_plan is not None and np.abs(q0 - q_g_planned).max() < 0.05:
+                if not p.success and choice.works and np.abs(q0 - choice.q_grasp).max() < 0.05:
                     # the plan from the commanded grasp configuration (the measured one differs by the
                     # tracking error only)
-                    p = trial_plan
+                    p = choice.plan
                     p.metadata["planned_from"] = "the commanded grasp configuration"
             except ValueError as e:
                 raise _Failure("plan", str(e)) from None
@@ -585,13 +586,12 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
 
 def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict):
     """Up to three grasps whose flow-following plan from the grasp works (kinematically, before
-    moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses).
-    Returns a list of (G, pre, q_pre, index, q_grasp, the trial plan or None), the one to try first
-    first."""
+    moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses):
+    its `d2f.pipeline.plan.GraspChoice` list, the one to try first first."""
     choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp, **kw)
     if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
-    return [(c.pose, c.pre, c.q_pre, c.index, c.q_grasp, c.plan if c.works else None) for c in choices]
+    return choices
 
 
 def _retreat(driver, robot, world) -> tuple[int, str | None]:
