@@ -10,7 +10,7 @@ import numpy as np
 
 from d2f._atomic import write_text_atomic
 
-__all__ = ["finite", "plain", "read_json", "write_json_atomic"]
+__all__ = ["dumps", "finite", "plain", "read_json", "write_json_atomic"]
 
 
 def plain(o):
@@ -37,10 +37,15 @@ def finite(o):
     return o
 
 
+def dumps(obj, **kwargs) -> str:
+    """``json.dumps`` of ``obj`` as valid JSON: numpy values allowed (`plain`), a non-finite number
+    null (`finite`); ``kwargs`` as ``json.dumps``'s (``indent``)."""
+    return json.dumps(finite(obj), default=plain, allow_nan=False, **kwargs)
+
+
 def write_json_atomic(path: str | Path, obj) -> Path:
-    """Writes ``obj`` as indented, valid JSON to ``path`` atomically (numpy values allowed; a
-    non-finite number becomes null, `finite`); returns the path."""
-    return write_text_atomic(path, json.dumps(finite(obj), indent=2, default=plain, allow_nan=False))
+    """Writes ``obj`` as indented, valid JSON (`dumps`) to ``path`` atomically; returns the path."""
+    return write_text_atomic(path, dumps(obj, indent=2))
 
 
 def read_json(path: str | Path, what: str):

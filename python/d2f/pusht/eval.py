@@ -38,13 +38,12 @@ Observation and flow modes are named in every result:
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from d2f._json import finite
+from d2f._json import dumps
 from d2f.pusht.dynamics import DynamicsModel, fit_pose2d
 from d2f.pusht.particles import observe_particles
 from d2f.pusht.planner import LOOKAHEAD, plan_push
@@ -383,7 +382,7 @@ def run_ablation(dynamics, trials: int, *, r: int, max_pushes: int, observation:
 
             doc = {"command": command, "perception": perception, "complete": final,
                    "wall_s": round(time.perf_counter() - t_start, 1), "results": results}
-            write_text_atomic(out / "results.json", json.dumps(finite(doc), indent=1, allow_nan=False) + "\n")
+            write_text_atomic(out / "results.json", dumps(doc, indent=1) + "\n")
             write_text_atomic(out / "table.md", table + "\n")
         return table
 

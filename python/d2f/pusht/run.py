@@ -4,7 +4,6 @@ and its flow, the episode (`d2f.pusht.eval.run_episode`) filmed through every pu
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -37,7 +36,7 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
     (`d2f.pusht.eval`); the summary says which in ``perception``. ``log``: a callable for progress lines.
     ValueError for bad settings, before any work."""
     from d2f._atomic import write_text_atomic
-    from d2f._json import finite
+    from d2f._json import dumps
     from d2f.flow import write_video
     from d2f.flow.inputs import VideoWriter
     from d2f.pusht import dynamics as dyn
@@ -85,5 +84,5 @@ def run_one(dynamics: str, initial_state: int, *, planner_seed: int = 0, r: int,
                "total_s": round(time.perf_counter() - t0, 2),
                "artifacts": sorted(["rollout.mp4", "summary.json", "I0.png", "D0.npy", "camera.json"]
                                    + (["video.mp4", "flow.npz"] if flow_data else []))}
-    write_text_atomic(out / "summary.json", json.dumps(finite(summary), indent=1, allow_nan=False) + "\n")
+    write_text_atomic(out / "summary.json", dumps(summary, indent=1) + "\n")
     return summary

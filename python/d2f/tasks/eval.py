@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from d2f._atomic import write_bytes_atomic
-from d2f._json import finite
+from d2f._json import dumps, write_json_atomic
 from d2f.tasks.run import RunOptions, run_task
 from d2f.tasks.specs import task_spec
 
@@ -42,7 +42,7 @@ def run_trial(task: str, seed: int, trial_dir: str | Path, options: RunOptions |
         s = {"task": task, "title": task_spec(task).title, "seed": seed, "success": False, "metric": None,
              "metric_name": None, "stage": "error", "reason": f"{type(e).__name__}: {e}",
              "perception": {"oracle": bool(getattr(options, "oracle", False))}}
-        write_bytes_atomic(Path(trial_dir) / "summary.json", json.dumps(finite(s), indent=2, allow_nan=False).encode())
+        write_json_atomic(Path(trial_dir) / "summary.json", s)
     return _record(s, task, seed, time.perf_counter() - t0)
 
 
@@ -108,7 +108,7 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
 
     def done(task, k, r):
         results[(task, k)] = r
-        log.write(json.dumps(finite({"trial": k, **r}), allow_nan=False) + "\n")
+        log.write(dumps({"trial": k, **r}) + "\n")
         log.flush()
         if bar is not None:
             ok = sum(v["success"] for v in results.values())
@@ -181,10 +181,9 @@ def evaluate_tasks(tasks, trials: int, seed: int, out, options: RunOptions | Non
     table = format_table(rows, command, oracle=oracle, tracker=getattr(options, "tracker", None) or trackers,
                          optimizer=getattr(options, "optimizer", None) or RunOptions.optimizer)
     write_bytes_atomic(out / "table.md", table.encode())
-    write_bytes_atomic(out / "table.json", json.dumps(finite(rows), indent=2, allow_nan=False).encode())
-    write_bytes_atomic(out / "eval.json", json.dumps({"backend": backend, "workers": workers, "resumed": len(jobs) - len(todo),
-                                                       "ran": len(todo), "wall_s": round(time.perf_counter() - t_start, 1)},
-                                                      indent=2).encode())
+    write_json_atomic(out / "table.json", rows)
+    write_json_atomic(out / "eval.json", {"backend": backend, "workers": workers, "resumed": len(jobs) - len(todo),
+                                          "ran": len(todo), "wall_s": round(time.perf_counter() - t_start, 1)})
     return table
 
 
@@ -241,8 +240,7 @@ def evaluate_interfaces(tasks, interfaces, trials: int, seed: int, out, options:
     table = format_interface_table(rows, interfaces, command, oracle=oracle, tracker=base.tracker or trackers,
                                    optimizer=base.optimizer)
     write_bytes_atomic(out / "table.md", table.encode())
-    write_bytes_atomic(out / "table.json", json.dumps(finite(rows), indent=2, allow_nan=False).encode())
-    write_bytes_atomic(out / "eval.json", json.dumps({"interfaces": interfaces, "wall_s": round(time.perf_counter() - t0, 1),
-                                                       **{k: v for k, v in kwargs.items() if k != "progress"}},
-                                                      indent=2).encode())
+    write_json_atomic(out / "table.json", rows)
+    write_json_atomic(out / "eval.json", {"interfaces": interfaces, "wall_s": round(time.perf_counter() - t0, 1),
+                                          **{k: v for k, v in kwargs.items() if k != "progress"}})
     return table
