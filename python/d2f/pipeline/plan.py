@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_window", "hand_contact_frame", "interface_track", "plan_flow", "plan_longest",
-           "with_approach"]
+__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_window", "hand_contact_frame", "interface_track", "plan_flow",
+           "plan_longest", "with_approach"]
 
 INTERFACES = ("flow", "avdc", "rigvid")  # ours, and the paper's two baselines (Sec. IV, Table "Comparisons ...")
 

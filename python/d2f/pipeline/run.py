@@ -5,8 +5,9 @@ box or mask → ``flow.npz``, ``grasps.json``, ``plan.npz``, ``plan.d2ftraj`` (f
 Stages, each a saved value: `d2f.observation.Observation.from_files` → `d2f.pipeline.flow.perceive_flow`
 → `d2f.pipeline.grasp.grasp_set` → :func:`plan_from_grasps` (IK of the grasp and its pre-grasp from
 ``q0`` and seeds around it, the rigid-grasp plan from the grasp configuration over the longest prefix of
-the flow the arm can follow; the grasp chosen as ``d2f run`` chooses it, `d2f.pipeline.plan.grasp_plans`). Bad input raises ValueError / FileNotFoundError before anything is written; a run that
-ends short (no grasp, no plan) writes what it has and a summary that says why.
+the flow the arm can follow; the grasp chosen as ``d2f run`` chooses it, `d2f.pipeline.plan.grasp_plans`).
+Bad input raises ValueError / FileNotFoundError before anything is written; a run that ends short (no
+grasp, no plan) writes what it has and a summary that says why.
 """
 
 from __future__ import annotations
