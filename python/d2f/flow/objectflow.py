@@ -90,6 +90,17 @@ class ObjectFlow:
     def num_points(self) -> int:
         return self.points.shape[1]
 
+    @property
+    def articulation(self):
+        """The moving part's joint model (`d2f.flow.articulation.Articulation`) from provenance, or
+        None when the flow has none (not fitted, or the fit was refused: provenance says why)."""
+        from d2f.flow.articulation import Articulation
+
+        rec = self.provenance.get("articulation")
+        if not isinstance(rec, dict) or rec.get("status") != "ok":
+            return None
+        return Articulation.from_dict(rec)
+
     def visible_points(self, t: int) -> np.ndarray:
         """(k×3) points visible at frame t."""
         return self.points[t, self.visible[t]]

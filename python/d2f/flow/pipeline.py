@@ -32,7 +32,8 @@ class FlowOptions:
     movable tracks visible; ``rigid_min_facing``: rigid mode hides a point whose moved surface normal
     makes cos < this with the ray to the camera (turned away); ``outlier_min_m``: the 3D outlier bound's floor (None: no rejection; the jump bound is 1.5× it);
     ``smooth_window``: temporal smoothing window in frames (≤ 1: none); ``rigid_reproj_px``: RANSAC
-    threshold of rigid mode.
+    threshold of rigid mode; ``articulation``: fit the moving part's joint model
+    (`d2f.flow.articulation`), kept in provenance under ``"articulation"``.
     """
 
     n: int | None = None
@@ -45,6 +46,7 @@ class FlowOptions:
     smooth_window: int = 1
     rigid_reproj_px: float = 2.0
     rigid_min_facing: float = 0.1
+    articulation: bool = True
 
 
 @dataclass
@@ -172,6 +174,10 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
             thumb = lift_thumb(thumb_2d, dv, tracks, visible, points, cam)
         prov["hand"] = {"backend": stages.hand.name, "frames_with_hand": int(np.isfinite(thumb_2d[:, 0]).sum())}
 
+    if opt.articulation:
+        with stage("articulation"):
+            prov["articulation"] = articulation_record(points, visible, movable, dv, cam, seed=opt.seed)
+
     prov["backends"] = {"localize": stages.localizer.name, "track": stages.tracker.name, "depth": depth_info}
     prov["tracker_params"] = stages.tracker.params() if hasattr(stages.tracker, "params") else {}
     prov["versions"] = _versions()
@@ -179,6 +185,18 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
     prov["num_points"] = n
     prov["visible_fraction"] = float(visible.mean())
     return ObjectFlow(points, visible, tracks, track_vis, queries, mask, movable, cam, inputs.fps, thumb, thumb_2d, prov)
+
+
+def articulation_record(points, visible, movable, depth_video, camera, *, seed: int = 0) -> dict:
+    """The moving part's joint model (`d2f.flow.articulation.fit_articulation` on the movable points)
+    as its provenance record, or ``{"status": <why not>}`` when the flow cannot give one."""
+    from d2f.flow.articulation import ArticulationError, fit_articulation
+
+    try:
+        art = fit_articulation(points, visible, movable, depth_video=depth_video, camera=camera, seed=seed)
+    except ArticulationError as e:
+        return {"format": "d2f.Articulation", "status": str(e)}
+    return {**art.to_dict(), "status": "ok"}
 
 
 def _part_labels(parts, queries: np.ndarray, size: tuple[int, int]) -> np.ndarray:

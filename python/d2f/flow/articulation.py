@@ -1,0 +1,427 @@
+"""The articulation of the moving part, estimated from its 3D object flow: a joint model (revolute,
+prismatic or free) that completes the part's motion where its tracks are lost or cannot be trusted.
+
+The paper follows raw point tracks (Sec. III-C); tracks end where a door turns its tracked face away
+from the camera (the oven's at about 40°, while the dream opens it to 72°). Robots that open doors
+well estimate the joint and move about it (FlowBot3D, Jain & Kemp's door opener, ArtiPoint), so d2f
+does the same, from the flow alone — nothing here reads a scene file or the simulator:
+
+1. per frame, the part's rigid transform from frame 0 by RANSAC over 3-point Kabsch fits on its
+   visible points, refit on the inliers; a frame is *trusted* under NovaPlan's switch rule (at least
+   ``min_points`` inliers, no rotation step over 45°), as `d2f.pipeline.plan.rigid_inliers`;
+2. a joint model by linear least squares over all trusted frames: revolute (the axis as the common
+   null vector of Rₜ − I, a point on it from (I − Rₜ)p = tₜ stacked over frames, θ(t) the angle of
+   each Rₜ about it) or prismatic (the direction as the part's mean displacements' principal axis,
+   d(t) along it), with every inlier point's residual under the model;
+3. the model chosen by a stated criterion (`CRITERION`);
+4. the joint value in the frames after the trusted ones from whatever evidence the video still
+   holds: the part's few remaining points, each turned about the fitted axis (its radius and height
+   along the axis must agree with frame 0), and the dream's depth video, searched over θ for the
+   turned part's frame-0 surface (its pixels must show it, not what lies behind it); the final
+   opening is the value at the last frame with evidence (a median of three votes).
+
+`fit_articulation` returns an `Articulation` (a typed value, saved in ``flow.npz``'s provenance under
+``"articulation"`` and read back by `ObjectFlow.articulation`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from d2f.geometry import angle_about, axis_angle, ransac_rigid, transform
+
+__all__ = ["Articulation", "ArticulationError", "CRITERION", "fit_articulation"]
+
+KINDS = ("revolute", "prismatic", "free")
+
+CRITERION = ("revolute when the part turns at least 0.15 rad (8.6°) over the trusted frames and the "
+             "revolute model explains its points within 1.5 cm (median); else prismatic when it turns "
+             "under 0.1 rad, moves at least 1 cm and the prismatic model explains it within 1.5 cm; "
+             "else free (per-frame rigid transforms, no joint)")
+
+_MIN_TURN_RAD = 0.15
+_MAX_PRISMATIC_TURN_RAD = 0.10
+_MIN_MOVE_M = 0.01
+_MAX_RESIDUAL_M = 0.015
+
+
+class ArticulationError(ValueError):
+    """The flow cannot give a joint model: too few points on the part, or no motion."""
+
+
+@dataclass
+class Articulation:
+    """The moving part's joint, in the robot base frame.
+
+    - ``kind``: ``"revolute"``, ``"prismatic"`` or ``"free"``.
+    - ``axis`` (3,): the unit rotation axis (q > 0 turns the part as the video does, right hand) or
+      the unit sliding direction; ``origin`` (3,): for a revolute joint the point of the axis nearest
+      the part's frame-0 centroid; for a prismatic one that centroid.
+    - ``q`` (T,): the joint value at each frame relative to frame 0 [rad or m], NaN where unknown;
+      ``q_source`` (T,): where each came from — ``"fit"`` (a trusted rigid frame), ``"points"`` (the
+      part's few remaining points about the axis), ``"depth"`` (the depth video searched over q),
+      ``"interpolated"``, ``"held"`` (after the last evidence: the final value), ``""`` (unknown).
+    - ``q_final``: the dream's final joint value (at the last frame with evidence, robust to one wild value).
+    - ``part`` (n,) bool: the flow points taken as the moving part; ``trusted`` (T,) bool.
+    - ``residual_m``: the model's median point residual over the trusted frames; ``residual_free_m``:
+      the per-frame rigid fits' (the floor any joint model can reach); ``turn_rad``/``move_m``: the
+      largest rotation and centroid displacement over the trusted frames.
+    - ``confidence`` in [0, 1]; ``criterion``: why this kind (`CRITERION`'s rule as it applied).
+    - ``transforms`` (T, 4, 4): the trusted frames' rigid transforms from frame 0 (NaN elsewhere).
+    """
+
+    kind: str
+    axis: np.ndarray
+    origin: np.ndarray
+    q: np.ndarray
+    q_source: list
+    q_final: float
+    part: np.ndarray
+    trusted: np.ndarray
+    residual_m: float
+    residual_free_m: float
+    turn_rad: float
+    move_m: float
+    confidence: float
+    criterion: str
+    transforms: np.ndarray = field(repr=False, default=None)
+
+    def pose(self, q: float) -> np.ndarray:
+        """The part's 4×4 transform from frame 0 at joint value ``q`` (revolute or prismatic)."""
+        if self.kind == "revolute":
+            R = axis_angle(self.axis, q)
+            return transform(R, self.origin - R @ self.origin)
+        if self.kind == "prismatic":
+            return transform(np.eye(3), q * self.axis)
+        raise ValueError("a free part has no joint to pose: use its per-frame transforms")
+
+    def motion(self, points0: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """Frame-0 points (m, 3) moved by the joint through ``q`` (default: the completed ``q``,
+        unknown frames at the nearest known value): (len(q), m, 3)."""
+        qs = self.completed_q() if q is None else np.asarray(q, dtype=np.float64)
+        p = np.asarray(points0, dtype=np.float64)
+        out = np.empty((len(qs), len(p), 3))
+        for t, qt in enumerate(qs):
+            T = self.pose(float(qt))
+            out[t] = p @ T[:3, :3].T + T[:3, 3]
+        return out
+
+    def completed_q(self) -> np.ndarray:
+        """``q`` with unknown frames filled: interpolated between known ones, the first known before."""
+        q = np.asarray(self.q, dtype=np.float64)
+        known = np.isfinite(q)
+        if not known.any():
+            return np.zeros_like(q)
+        t = np.arange(len(q))
+        return np.interp(t, t[known], q[known])
+
+    @property
+    def last_evidence(self) -> int:
+        """The last frame whose q came from the video (fit, points or depth); -1 when none."""
+        idx = [t for t, s in enumerate(self.q_source) if s in ("fit", "points", "depth")]
+        return idx[-1] if idx else -1
+
+    def to_dict(self) -> dict:
+        f = lambda a: [None if not np.isfinite(v) else round(float(v), 6) for v in np.ravel(a)]  # noqa: E731
+        return {"format": "d2f.Articulation", "kind": self.kind, "axis": f(self.axis), "origin": f(self.origin),
+                "q": f(self.q), "q_source": list(self.q_source), "q_final": float(self.q_final),
+                "part": np.nonzero(self.part)[0].tolist(), "n": int(len(self.part)),
+                "trusted": np.nonzero(self.trusted)[0].tolist(), "residual_m": float(self.residual_m),
+                "residual_free_m": float(self.residual_free_m), "turn_rad": float(self.turn_rad),
+                "move_m": float(self.move_m), "confidence": float(self.confidence), "criterion": self.criterion}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Articulation":
+        if not isinstance(d, dict) or d.get("format") != "d2f.Articulation":
+            raise ValueError("expected a d2f.Articulation record")
+        if d.get("kind") not in KINDS:
+            raise ValueError(f"expected an articulation kind in {KINDS}, got {d.get('kind')!r}")
+        g = lambda k: np.array([np.nan if v is None else v for v in d[k]], dtype=np.float64)  # noqa: E731
+        q = g("q")
+        part = np.zeros(int(d["n"]), bool)
+        part[np.asarray(d["part"], dtype=int)] = True
+        trusted = np.zeros(len(q), bool)
+        trusted[np.asarray(d["trusted"], dtype=int)] = True
+        return cls(d["kind"], g("axis"), g("origin"), q, list(d["q_source"]), float(d["q_final"]), part, trusted,
+                   float(d["residual_m"]), float(d["residual_free_m"]), float(d["turn_rad"]), float(d["move_m"]),
+                   float(d["confidence"]), str(d["criterion"]))
+
+
+# --- 1. per-frame rigid transforms -------------------------------------------------------------------
+def _frame_transforms(points, visible, part, *, tol_m, min_points, max_step_deg, seed):
+    """(T, 4, 4) transforms from frame 0 (NaN where untrusted), trusted (T,), inliers (T, n)."""
+    T, n = visible.shape
+    rng = np.random.default_rng(seed)
+    Ts = np.full((T, 4, 4), np.nan)
+    Ts[0] = np.eye(4)
+    ok = np.zeros(T, bool)
+    ok[0] = True
+    inl_all = np.zeros((T, n), bool)
+    inl_all[0] = part & visible[0]
+    R_last = np.eye(3)
+    cos_step = np.cos(np.radians(max_step_deg))
+    for t in range(1, T):
+        m = np.nonzero(part & visible[0] & visible[t])[0]
+        if len(m) < min_points:
+            continue
+        fit = ransac_rigid(points[0, m], points[t, m], tol_m=tol_m, rng=rng)
+        if fit is None:
+            continue
+        R, c, inl = fit
+        if inl.sum() < min_points or (np.trace(R @ R_last.T) - 1.0) / 2.0 < cos_step:
+            continue
+        R_last = R
+        Ts[t] = transform(R, c)
+        ok[t] = True
+        inl_all[t, m[inl]] = True
+    return Ts, ok, inl_all
+
+
+# --- 2. joint models ---------------------------------------------------------------------------------
+def _revolute_init(Ts, ok, centroid):
+    Rs = Ts[ok][1:, :3, :3]
+    ts = Ts[ok][1:, :3, 3]
+    A = np.concatenate([R - np.eye(3) for R in Rs])
+    axis = np.linalg.svd(A)[2][-1]
+    B = np.concatenate([np.eye(3) - R for R in Rs])
+    p = np.linalg.lstsq(B, ts.reshape(-1), rcond=None)[0]
+    p = p + axis * (axis @ (centroid - p))
+    thetas = np.array([angle_about(R, axis) for R in Rs])
+    if np.nanmean(thetas) < 0:  # q > 0 is the way the video turns it
+        axis, thetas = -axis, -thetas
+    return axis, p, thetas
+
+
+def _basis(axis):
+    """Two unit vectors completing ``axis`` to a right-handed frame."""
+    a = axis / np.linalg.norm(axis)
+    h = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(a, h)
+    u /= np.linalg.norm(u)
+    return u, np.cross(a, u)
+
+
+def _unit_from(axis0, ab):
+    u, v = _basis(axis0)
+    a = axis0 + ab[0] * u + ab[1] * v
+    return a / np.linalg.norm(a)
+
+
+def _fit_revolute(points, inl, ok, axis, p, th):
+    """The revolute model's point residuals [m] over every inlier of every trusted frame (the model:
+    the closed-form axis, point and angles of `_revolute_init`). A nonlinear refinement over all
+    points (scipy's least_squares) was tried and made the axis worse on noisy synthetic doors (errors
+    in the frame-0 points as well as frame t's): the per-frame Kabsch fits already average the points."""
+    frames = np.nonzero(ok)[0][1:]
+    r = [np.linalg.norm((points[0, inl[t]] - p) @ axis_angle(axis, th[k]).T + p - points[t, inl[t]], axis=1)
+         for k, t in enumerate(frames)]
+    return axis, p, th, np.concatenate(r)
+
+
+def _fit_prismatic(points, inl, ok, Ts):
+    frames = np.nonzero(ok)[0][1:]
+    ts = np.array([(points[t, inl[t]] - points[0, inl[t]]).mean(axis=0) for t in frames])
+    d = np.linalg.svd(ts - 0.0, full_matrices=False)[2][0]
+    if d @ ts[np.argmax(np.linalg.norm(ts, axis=1))] < 0:
+        d = -d
+    ds = ts @ d
+    r = np.concatenate([np.linalg.norm(points[0, inl[t]] + ds[k] * d - points[t, inl[t]], axis=1)
+                        for k, t in enumerate(frames)])
+    return d, ds, r
+
+
+# --- 4. the joint value beyond the trusted frames -------------------------------------------------------
+def _q_from_points(art_axis, origin, p0, pt, tol_m):
+    """θ from the part's points still seen: each turned about the axis, its radius and height along the
+    axis within ``tol_m`` of frame 0's; the median angle of the consistent ones (None: fewer than 2)."""
+    a = art_axis
+    r0, rt = p0 - origin, pt - origin
+    h0, ht = r0 @ a, rt @ a
+    q0, qt = r0 - np.outer(h0, a), rt - np.outer(ht, a)
+    n0, nt = np.linalg.norm(q0, axis=1), np.linalg.norm(qt, axis=1)
+    good = (np.abs(h0 - ht) <= tol_m) & (np.abs(n0 - nt) <= tol_m) & (n0 > 0.03)
+    if good.sum() < 2:
+        return None
+    ang = np.arctan2(np.einsum("ij,ij->i", np.cross(q0[good], qt[good]), np.broadcast_to(a, (good.sum(), 3))),
+                     np.einsum("ij,ij->i", q0[good], qt[good]))
+    return float(np.median(ang))
+
+
+def _q_from_depth(art, p0, depth, camera, grid, tol_m):
+    """The q in ``grid`` whose moved frame-0 part surface the depth image shows best: per q, the share
+    of the moved points whose pixel's depth agrees within ``tol_m`` minus the share that depth shows
+    to lie clearly behind them (the part is not there). Points hidden by something in front (the hand)
+    count for neither. Returns (q, agreeing share) or None."""
+    H, W = depth.shape
+    best = None
+    for q in grid:
+        T = art.pose(float(q))
+        pr = p0 @ T[:3, :3].T + T[:3, 3]
+        pc = camera.robot_to_cam(pr)
+        z = pc[:, 2]
+        front = z > 0.05
+        if front.sum() < 5:
+            continue
+        uv = camera.project(pc[front])
+        ui, vi = np.round(uv[:, 0]).astype(int), np.round(uv[:, 1]).astype(int)
+        inside = (ui >= 0) & (ui < W) & (vi >= 0) & (vi < H)
+        if inside.sum() < 5:
+            continue
+        d = depth[vi[inside], ui[inside]]
+        zz = z[front][inside]
+        valid = d > 0
+        agree = valid & (np.abs(d - zz) <= tol_m)
+        behind = valid & (d > zz + tol_m)
+        score = (agree.sum() - behind.sum()) / max(1, len(p0))
+        if best is None or score > best[1]:
+            best = (float(q), float(score), float(agree.sum() / max(1, len(p0))))
+    if best is None:
+        return None
+    return best[0], best[2]
+
+
+def fit_articulation(points: np.ndarray, visible: np.ndarray, part: np.ndarray, *, depth_video=None, camera=None,
+                     tol_m: float = 0.012, min_points: int = 6, max_step_deg: float = 45.0, seed: int = 0,
+                     q_range_rad: tuple[float, float] = (-np.pi / 2, 2.2)) -> Articulation:
+    """The joint model of the part ``part`` (n,) bool of a flow ``points`` (T, n, 3) [m, robot frame] /
+    ``visible`` (T, n). ``depth_video`` (T, H, W) [m, aligned to D0] with its ``camera``
+    (`d2f.flow.Camera`): the evidence of the frames after the trusted ones (optional).
+
+    @throws ArticulationError fewer than ``min_points`` part points at frame 0, fewer than two
+            trusted frames (nothing to fit), or no motion (the part moves under 1 cm and turns under
+            0.1 rad over the trusted frames).
+    """
+    P = np.asarray(points, dtype=np.float64)
+    V = np.asarray(visible, dtype=bool)
+    part = np.asarray(part, dtype=bool)
+    if P.ndim != 3 or P.shape[2] != 3 or V.shape != P.shape[:2] or part.shape != (P.shape[1],):
+        raise ValueError(f"expected points (T, n, 3), visible (T, n) and part (n,), got {P.shape}, {V.shape}, {part.shape}")
+    T = P.shape[0]
+    part = part & V[0] & np.isfinite(P[0]).all(axis=1)
+    if part.sum() < min_points:
+        raise ArticulationError(f"too few points on the moving part for a joint model: {int(part.sum())} at frame 0, "
+                                f"need {min_points}")
+    Ts, ok, inl = _frame_transforms(P, V, part, tol_m=tol_m, min_points=min_points, max_step_deg=max_step_deg, seed=seed)
+    if ok.sum() < 2:
+        raise ArticulationError("no frame after the first has a trusted rigid motion of the part: nothing to fit a joint to")
+    centroid = P[0, part].mean(axis=0)
+    frames = np.nonzero(ok)[0]
+    turns = np.array([np.arccos(np.clip((np.trace(Ts[t, :3, :3]) - 1) / 2, -1, 1)) for t in frames])
+    moves = np.array([np.linalg.norm(Ts[t, :3, :3] @ centroid + Ts[t, :3, 3] - centroid) for t in frames])
+    turn, move = float(turns.max()), float(moves.max())
+    free_res = np.concatenate([np.linalg.norm(P[0, inl[t]] @ Ts[t, :3, :3].T + Ts[t, :3, 3] - P[t, inl[t]], axis=1)
+                               for t in frames[1:]])
+    free_m = float(np.median(free_res))
+    if turn < _MAX_PRISMATIC_TURN_RAD and move < _MIN_MOVE_M:
+        raise ArticulationError(f"the part does not move in the trusted frames (turns {np.degrees(turn):.1f}°, "
+                                f"moves {100 * move:.1f} cm): a degenerate fit")
+    q = np.full(T, np.nan)
+    src = [""] * T
+    q[0], src[0] = 0.0, "fit"
+    kind, axis, origin, res_m = "free", np.full(3, np.nan), centroid.copy(), free_m
+    why = "free: "
+    if turn >= _MIN_TURN_RAD and len(frames) >= 3:
+        a0, p0, th0 = _revolute_init(Ts, ok, centroid)
+        a, p, th, r = _fit_revolute(P, inl, ok, a0, p0, th0)
+        res = float(np.median(r))
+        if res <= _MAX_RESIDUAL_M:
+            kind, axis, origin, res_m = "revolute", a, p, res
+            q[frames[1:]] = th
+            why = f"revolute: turns {np.degrees(turn):.1f}° ≥ 8.6°, residual {1000 * res:.1f} mm ≤ 15 mm"
+        else:
+            why += f"turns {np.degrees(turn):.1f}° but the revolute residual is {1000 * res:.1f} mm > 15 mm; "
+    elif turn < _MAX_PRISMATIC_TURN_RAD and move >= _MIN_MOVE_M:
+        d, ds, r = _fit_prismatic(P, inl, ok, Ts)
+        res = float(np.median(r))
+        if res <= _MAX_RESIDUAL_M:
+            kind, axis, res_m = "prismatic", d, res
+            q[frames[1:]] = ds
+            why = f"prismatic: turns {np.degrees(turn):.1f}° < 5.7°, moves {100 * move:.1f} cm, residual {1000 * res:.1f} mm ≤ 15 mm"
+        else:
+            why += f"slides {100 * move:.1f} cm but the prismatic residual is {1000 * res:.1f} mm > 15 mm; "
+    else:
+        why += f"turns {np.degrees(turn):.1f}° and moves {100 * move:.1f} cm: neither rule applies; "
+    for t in frames[1:]:
+        src[t] = "fit"
+    art = Articulation(kind, axis, origin, q, src, float("nan"), part, ok, res_m, free_m, turn, move, 0.0,
+                       why if kind != "free" else why.rstrip("; "), Ts)
+    if kind == "free":
+        art.q_final = float("nan")
+        art.confidence = 0.0
+        return art
+    _extend(art, P, V, depth_video, camera, tol_m, q_range_rad)
+    _finish(art)
+    return art
+
+
+def _extend(art: Articulation, P, V, depth_video, camera, tol_m, q_range):
+    """Fills q after the last trusted frame from the part's remaining points and the depth video."""
+    T = len(art.q)
+    last = int(np.nonzero(art.trusted)[0][-1])
+    # each part point's frame-0 position averaged over the trusted frames (moved back by the model):
+    # frame 0's own noise would otherwise bias every later angle the point gives
+    ref = np.zeros_like(P[0])
+    cnt = np.zeros(len(ref))
+    for t in np.nonzero(art.trusted)[0]:
+        m = art.part & V[t] & np.isfinite(P[t]).all(axis=1)
+        Tinv = np.linalg.inv(art.pose(float(art.q[t])))
+        ref[m] += P[t, m] @ Tinv[:3, :3].T + Tinv[:3, 3]
+        cnt[m] += 1
+    ref = np.where(cnt[:, None] > 0, ref / np.maximum(cnt, 1)[:, None], P[0])
+    p0_all = P[0, art.part]
+    sub = p0_all if len(p0_all) <= 400 else p0_all[np.linspace(0, len(p0_all) - 1, 400).astype(int)]
+    step = np.radians(1.0) if art.kind == "revolute" else 0.002
+    for t in range(last + 1, T):
+        if art.kind == "revolute":
+            m = art.part & V[0] & V[t]
+            qp = _q_from_points(art.axis, art.origin, ref[m], P[t, m], tol_m) if m.sum() >= 2 else None
+        else:
+            m = art.part & V[0] & V[t]
+            qp = None
+            if m.sum() >= 2:
+                d = (P[t, m] - ref[m]) @ art.axis
+                off = np.linalg.norm((P[t, m] - ref[m]) - np.outer(d, art.axis), axis=1)
+                good = off <= tol_m
+                qp = float(np.median(d[good])) if good.sum() >= 2 else None
+        qd = None
+        if depth_video is not None and camera is not None:
+            prev = art.q[t - 1] if np.isfinite(art.q[t - 1]) else art.q[last]
+            lo, hi = (q_range if art.kind == "revolute" else (-0.6, 0.6))
+            grid = np.arange(max(lo, prev - 20 * step), min(hi, prev + 40 * step) + 1e-9, step)
+            got = _q_from_depth(art, sub, np.asarray(depth_video[t], dtype=np.float64), camera, grid, 1.5 * tol_m)
+            if got is not None and got[1] >= 0.15:
+                qd = got[0]
+        if qp is not None and qd is not None and abs(qp - qd) <= 8 * step:
+            art.q[t], art.q_source[t] = qd, "depth"
+        elif qd is not None:
+            art.q[t], art.q_source[t] = qd, "depth"
+        elif qp is not None:
+            art.q[t], art.q_source[t] = qp, "points"
+
+
+def _finish(art: Articulation):
+    """The final value (the last frame with evidence, by a median of three votes: it, the one before,
+    and the one before continued by the last step — robust to one wild value, no lag while the part
+    still moves), the gaps filled, the confidence."""
+    q = art.q
+    ev = [t for t, s in enumerate(art.q_source) if s in ("fit", "points", "depth")]
+    if len(ev) >= 3:
+        a, b, c = q[ev[-3]], q[ev[-2]], q[ev[-1]]
+        art.q_final = float(np.median([c, b, 2 * b - a]))
+    else:
+        art.q_final = float(q[ev[-1]])
+    known = np.isfinite(q)
+    t = np.arange(len(q))
+    filled = np.interp(t, t[known], q[known])
+    for k in range(len(q)):
+        if not known[k]:
+            art.q_source[k] = "interpolated" if k < ev[-1] else "held"
+    art.q = filled
+    art.q[ev[-1] + 1:] = art.q_final
+    scale = 0.3 if art.kind == "revolute" else 0.05
+    span = art.turn_rad if art.kind == "revolute" else art.move_m
+    excess = max(0.0, art.residual_m - art.residual_free_m)  # what the joint explains worse than free rigid fits
+    art.confidence = float(np.clip(min(1.0, span / scale) * np.exp(-excess / 0.003)
+                                   * min(1.0, art.trusted.sum() / 6.0), 0.0, 1.0))

@@ -1,0 +1,134 @@
+"""The articulation estimator (`d2f.flow.articulation`) on flows whose truth is known by construction:
+a door turning about a tilted hinge, a drawer sliding, a carried (free) object, and the refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from d2f.flow.articulation import Articulation, ArticulationError, fit_articulation
+from d2f.geometry import angle_about, axis_angle, kabsch
+
+
+def _door(T=30, n=120, axis=(0.1, -1.0, 0.05), origin=(0.5, 0.1, 0.03), final_deg=70.0, noise=0.002, seed=0,
+          lost_after=None):
+    """A 0.4 × 0.22 m panel turning about ``axis`` through ``origin`` (min-jerk to ``final_deg``); the
+    points' noise ``noise`` [m]; after frame ``lost_after`` only 3 points stay visible."""
+    rng = np.random.default_rng(seed)
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    o = np.asarray(origin, float)
+    u = np.cross(a, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    up = np.cross(u, a)  # the panel spans the axis and "up" from it
+    s, h = rng.uniform(-0.2, 0.2, n), rng.uniform(0.03, 0.22, n)
+    p0 = o + s[:, None] * a + h[:, None] * up
+    tau = np.linspace(0, 1, T)
+    theta = np.radians(final_deg) * tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
+    P = np.stack([(p0 - o) @ axis_angle(a, th).T + o for th in theta]) + noise * rng.standard_normal((T, n, 3))
+    V = np.ones((T, n), bool)
+    if lost_after is not None:
+        V[lost_after:, 3:] = False
+    P[~V] = np.nan
+    return P, V, a, o, theta
+
+
+def _axis_error_deg(a, b):
+    return float(np.degrees(np.arccos(min(1.0, abs(float(a @ b))))))
+
+
+def _line_distance(p, a, q):
+    d = q - p
+    return float(np.linalg.norm(d - (d @ a) * a))
+
+
+def test_a_turning_door_gives_its_hinge_and_angle_profile():
+    P, V, a, o, theta = _door()
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    assert art.kind == "revolute", art.criterion
+    assert _axis_error_deg(art.axis, a) < 1.0
+    assert _line_distance(art.origin, a, o) < 0.005
+    assert np.abs(art.q - theta).max() < np.radians(1.5)
+    assert abs(art.q_final - theta[-1]) < np.radians(1.5)
+    assert art.confidence > 0.5 and art.residual_m < 1.2 * art.residual_free_m + 0.001
+    # q > 0 the way the video turns it: the model moves frame 0's points onto the last frame's
+    moved = art.motion(P[0])[-1]
+    assert np.nanmedian(np.linalg.norm(moved - P[-1], axis=1)) < 0.006
+
+
+def test_the_opening_past_the_tracks_comes_from_the_few_points_left():
+    # after frame 18 (about 45°) three points stay: too few for a trusted rigid fit, enough about the axis
+    P, V, a, o, theta = _door(lost_after=18)
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    assert art.kind == "revolute"
+    assert not art.trusted[18:].any() and set(art.q_source[18:]) == {"points"}
+    # each point's angle errs by about 2 mm / r, 0.6-1.3 deg at the three points' radii (9-21 cm; its
+    # frame-0 position is averaged over the trusted frames), plus the axis's error: 3 deg for the final
+    assert abs(art.q_final - theta[-1]) < np.radians(3.0)
+
+
+def test_a_track_that_jumps_off_the_part_is_not_evidence():
+    P, V, a, o, theta = _door(lost_after=18)
+    P[18:, 0] += [0.0, 0.0, -0.08]  # one of the three slid onto the table
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    assert abs(art.q_final - theta[-1]) < np.radians(3.0)  # the two left, as above
+
+
+def test_a_drawer_slides():
+    rng = np.random.default_rng(1)
+    T, n = 25, 80
+    d = np.array([-0.9, 0.3, 0.0])
+    d /= np.linalg.norm(d)
+    p0 = rng.uniform([0.4, -0.1, 0.05], [0.5, 0.1, 0.15], (n, 3))
+    travel = 0.22 * np.linspace(0, 1, T) ** 2
+    P = p0[None] + travel[:, None, None] * d + 0.0015 * rng.standard_normal((T, n, 3))
+    art = fit_articulation(P, np.ones((T, n), bool), np.ones(n, bool))
+    assert art.kind == "prismatic", art.criterion
+    assert _axis_error_deg(art.axis, d) < 1.0
+    assert np.abs(art.q - travel).max() < 0.004 and abs(art.q_final - travel[-1]) < 0.004
+    with pytest.raises(ValueError, match="free part"):
+        Articulation(**{**art.__dict__, "kind": "free"}).pose(0.1)
+
+
+def test_a_carried_object_is_free():
+    rng = np.random.default_rng(2)
+    T, n = 20, 60
+    p0 = rng.uniform(-0.04, 0.04, (n, 3)) + [0.5, 0.0, 0.05]
+    P = np.empty((T, n, 3))
+    for t in range(T):
+        R = axis_angle([0.3, 0.2, 1.0], 0.6 * t / T)
+        c = np.array([0.5 - 0.1 * t / T, 0.2 * np.sin(np.pi * t / T), 0.05 + 0.15 * (t / T) ** 2])
+        P[t] = (p0 - p0.mean(axis=0)) @ R.T + c
+    art = fit_articulation(P, np.ones((T, n), bool), np.ones(n, bool))
+    assert art.kind == "free" and np.isnan(art.q_final)
+
+
+def test_refusals_name_the_problem():
+    P, V, *_ = _door(n=5)
+    with pytest.raises(ArticulationError, match="too few points on the moving part"):
+        fit_articulation(P, V, np.ones(5, bool))
+    still = np.repeat(_door()[0][:1], 10, axis=0)
+    with pytest.raises(ArticulationError, match="does not move"):
+        fit_articulation(still, np.ones(still.shape[:2], bool), np.ones(still.shape[1], bool))
+    with pytest.raises(ValueError, match="expected points"):
+        fit_articulation(P[0], V, np.ones(5, bool))
+
+
+def test_the_record_round_trips():
+    P, V, *_ = _door()
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    back = Articulation.from_dict(art.to_dict())
+    np.testing.assert_allclose(back.axis, art.axis, atol=1e-6)
+    np.testing.assert_allclose(back.q, art.q, atol=1e-6)
+    assert back.kind == art.kind and back.q_source == art.q_source
+    with pytest.raises(ValueError, match="d2f.Articulation"):
+        Articulation.from_dict({"kind": "revolute"})
+
+
+def test_geometry_kabsch_and_angles():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(10, 3))
+    R = axis_angle([1, 2, 3], 0.7)
+    Rk, t = kabsch(a, a @ R.T + [1, 2, 3])
+    np.testing.assert_allclose(Rk, R, atol=1e-9)
+    np.testing.assert_allclose(t, [1, 2, 3], atol=1e-9)
+    assert abs(angle_about(R, np.array([1, 2, 3]) / np.sqrt(14)) - 0.7) < 1e-9
