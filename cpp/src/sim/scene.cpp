@@ -486,15 +486,19 @@ TaskSpec parse_task(const Field& f) {
     t.container_radius = positive(f.at("container_radius"));
     t.threshold = 0.25;
     if (f.has("threshold")) t.threshold = f.at("threshold").num(1e-6, 1.0, "a covered fraction in (0, 1]");
-  } else if (type == "open_oven" || type == "open_drawer" || type == "open_door") {
-    t.type = type == "open_oven" ? TaskType::kOpenOven : type == "open_drawer" ? TaskType::kOpenDrawer : TaskType::kOpenDoor;
+  } else if (type == "open_oven" || type == "open_drawer" || type == "open_door" || type == "open_cabinet") {
+    t.type = type == "open_oven"     ? TaskType::kOpenOven
+             : type == "open_drawer" ? TaskType::kOpenDrawer
+             : type == "open_door"   ? TaskType::kOpenDoor
+                                     : TaskType::kOpenCabinet;
     t.object = f.at("object").str();
     t.joint = f.at("joint").str();
-    // paper, Experiments "Tasks": oven ≥ 60°, drawer ≥ 90 % of its travel, door ≥ 17°.
-    t.threshold = t.type == TaskType::kOpenOven ? 60.0 * M_PI / 180 : t.type == TaskType::kOpenDrawer ? 0.9 : 17.0 * M_PI / 180;
+    // paper, Experiments "Tasks": oven ≥ 60°, drawer ≥ 90 % of its travel, door ≥ 17°; the side-hinged
+    // cabinet door (issue 28) as the oven's door, ≥ 60°.
+    t.threshold = t.type == TaskType::kOpenDrawer ? 0.9 : t.type == TaskType::kOpenDoor ? 17.0 * M_PI / 180 : 60.0 * M_PI / 180;
     if (f.has("threshold")) t.threshold = positive(f.at("threshold"));
   } else {
-    fail(f.path + ".type", "unknown task \"" + type + "\"; expected push_t, bread_in_bowl, cover_bowl, open_oven, open_drawer or open_door");
+    fail(f.path + ".type", "unknown task \"" + type + "\"; expected push_t, bread_in_bowl, cover_bowl, open_oven, open_drawer, open_door or open_cabinet");
   }
   return t;
 }

@@ -2052,7 +2052,8 @@ TaskResult World::success() const {
     }
     case TaskType::kOpenOven:
     case TaskType::kOpenDrawer:
-    case TaskType::kOpenDoor: {
+    case TaskType::kOpenDoor:
+    case TaskType::kOpenCabinet: {
       const auto& a = w.arts[w.art_index(t.object)];
       const int j = Impl::link_index(a, t.joint);
       const Joint& spec = a.joints[j].spec;
@@ -2062,7 +2063,7 @@ TaskResult World::success() const {
         msg << "drawer at " << r.value * 100 << " % of its travel (needed " << t.threshold * 100 << " %)";
       } else {
         r.value = q - spec.lower;
-        msg << (t.type == TaskType::kOpenOven ? "oven door" : "door") << " open " << r.value * 180 / M_PI << " deg (needed "
+        msg << (t.type == TaskType::kOpenOven ? "oven door" : t.type == TaskType::kOpenCabinet ? "cabinet door" : "door") << " open " << r.value * 180 / M_PI << " deg (needed "
             << t.threshold * 180 / M_PI << " deg)";
       }
       r.success = r.value >= t.threshold;

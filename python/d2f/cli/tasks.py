@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--dream-depth", choices=["auto", "rigid", "video"], default="auto",
                    help="the dream's depth: its relative depth video aligned to D0 (auto, video) or rigid PnP against D0")
     t.add_argument("--scene", help="a scene file instead of the task's (e.g. scenes/frames/*.yaml)")
-    t.add_argument("--dream-failure", choices=["morph", "hallucinate", "camera"],
+    t.add_argument("--dream-failure", choices=["morph", "hallucinate", "camera", "wrong_axis"],
                    help="the sim dreamer's video goes wrong on purpose from its middle (for the flow's health check)")
     p.add_argument("--force", action="store_true", help="plan even from a flow its health check calls unusable")
     p.add_argument("--deformable", action="store_true", help="the object deforms: the health check does not test rigidity")

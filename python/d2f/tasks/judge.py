@@ -65,6 +65,8 @@ class Judge:
 def _metric(spec: TaskSpec, result) -> tuple[float, str]:
     if spec.name == "open_oven":
         return round(float(np.degrees(result.value)), 2), "door angle [deg]"
+    if spec.name == "open_cabinet":  # the side-hinged cupboard door (issue 28)
+        return round(float(np.degrees(result.value)), 2), "door angle [deg]"
     if spec.name == "open_drawer":
         return round(100.0 * float(result.value), 2), "drawer opening [% of travel]"
     if spec.name == "cover_bowl":

@@ -34,6 +34,8 @@ TASK_PROMPTS = {
                    "without flinging the cloth or any dynamic / fast motions"),
     "pull_out_chair": "The chair is pulled out straight from under the table to the right by grabbing the middle",
     "open_drawer": "The partially opened drawer is opened all the way out",
+    # issue 28's side-hinged cupboard door, in the template's words for the oven (not a paper task)
+    "open_cabinet": "The cabinet door is swung open by its handle",
     "sweep_pasta": "The brush with a green handle moves left to right to push the pasta into the compost bin",
     "recycle_can": "The can is grabbed and dropped into the recycling bin",
 }

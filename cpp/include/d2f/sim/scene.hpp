@@ -186,17 +186,18 @@ struct Camera {
 };
 
 /// The task's success test (paper, Experiments, "Tasks").
-enum class TaskType { kNone, kPushT, kBreadInBowl, kOpenOven, kOpenDrawer, kOpenDoor, kCoverBowl };
+/// kOpenCabinet: a side-hinged (vertical-hinge) cupboard door, judged like the oven's (issue 28).
+enum class TaskType { kNone, kPushT, kBreadInBowl, kOpenOven, kOpenDrawer, kOpenDoor, kCoverBowl, kOpenCabinet };
 
 struct TaskSpec {
   TaskType type = TaskType::kNone;
   std::string object;                 ///< body (Push-T, bread), articulation (oven, drawer, door) or cloth (cover bowl)
   std::string container;              ///< the bowl (bread in bowl, cover bowl)
-  std::string joint;                  ///< the judged joint (oven, drawer, door)
+  std::string joint;                  ///< the judged joint (oven, drawer, door, cabinet)
   Pose goal = Pose::Identity();       ///< Push-T goal pose of the T-block
   double position_tolerance = 0.02;   ///< Push-T [m], paper: 2 cm
   double angle_tolerance = 0.2617993877991494;  ///< Push-T [rad], paper: 15°
-  double threshold = 0.0;             ///< oven/door: angle [rad]; drawer: fraction of the travel; cover bowl: covered fraction (paper: 0.25)
+  double threshold = 0.0;             ///< oven/door/cabinet: angle [rad]; drawer: fraction of the travel; cover bowl: covered fraction (paper: 0.25)
   double container_radius = 0.0;      ///< bread in bowl: inner radius of the bowl; cover bowl: radius of its top disk [m]
   double container_height = 0.0;      ///< bread in bowl: rim height above the bowl frame [m]
 };
