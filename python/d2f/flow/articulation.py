@@ -249,11 +249,13 @@ def _q_from_points(art_axis, origin, p0, pt, tol_m):
     return float(np.median(ang))
 
 
-def _q_from_depth(art, p0, depth, camera, grid, tol_m):
+def _q_from_depth(art, p0, depth, depth0, camera, grid, tol_m):
     """The q in ``grid`` whose moved frame-0 part surface the depth image shows best: per q, the share
-    of the moved points whose pixel's depth agrees within ``tol_m`` minus the share that depth shows
-    to lie clearly behind them (the part is not there). Points hidden by something in front (the hand)
-    count for neither. Returns (q, agreeing share) or None."""
+    of the moved points whose pixel's depth agrees within ``tol_m`` where the scene changed since
+    frame 0 (``depth0``: a moved point on the unchanged background — a door turned into the table's
+    plane — is no evidence), minus the share that depth shows to lie clearly behind them (the part is
+    not there). Points hidden by something in front (the hand) count for neither. Returns
+    (q, agreeing share) or None."""
     H, W = depth.shape
     best = None
     for q in grid:
@@ -270,9 +272,10 @@ def _q_from_depth(art, p0, depth, camera, grid, tol_m):
         if inside.sum() < 5:
             continue
         d = depth[vi[inside], ui[inside]]
+        d0 = depth0[vi[inside], ui[inside]]
         zz = z[front][inside]
         valid = d > 0
-        agree = valid & (np.abs(d - zz) <= tol_m)
+        agree = valid & (np.abs(d - zz) <= tol_m) & ~((d0 > 0) & (np.abs(d - d0) <= tol_m))
         behind = valid & (d > zz + tol_m)
         score = (agree.sum() - behind.sum()) / max(1, len(p0))
         if best is None or score > best[1]:
@@ -389,8 +392,10 @@ def _extend(art: Articulation, P, V, depth_video, camera, tol_m, q_range):
         if depth_video is not None and camera is not None:
             prev = art.q[t - 1] if np.isfinite(art.q[t - 1]) else art.q[last]
             lo, hi = (q_range if art.kind == "revolute" else (-0.6, 0.6))
-            grid = np.arange(max(lo, prev - 20 * step), min(hi, prev + 40 * step) + 1e-9, step)
-            got = _q_from_depth(art, sub, np.asarray(depth_video[t], dtype=np.float64), camera, grid, 1.5 * tol_m)
+            # a part moves on from where it was: no more than 8 steps back or 20 on in one frame
+            grid = np.arange(max(lo, prev - 8 * step), min(hi, prev + 20 * step) + 1e-9, step)
+            got = _q_from_depth(art, sub, np.asarray(depth_video[t], dtype=np.float64),
+                                np.asarray(depth_video[0], dtype=np.float64), camera, grid, 1.5 * tol_m)
             if got is not None and got[1] >= 0.15:
                 qd = got[0]
         if qp is not None and qd is not None and abs(qp - qd) <= 8 * step:

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_window", "hand_contact_frame", "interface_track", "plan_flow",
-           "plan_longest", "with_approach"]
+__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_tilts", "grasp_window", "hand_contact_frame", "interface_track",
+           "model_flow", "plan_flow", "plan_longest", "with_approach"]
 
 INTERFACES = ("flow", "avdc", "rigvid")  # ours, and the paper's two baselines (Sec. IV, Table "Comparisons ...")
 
@@ -151,14 +151,55 @@ class GraspChoice:
 _SEED_MOVES = ((0, 0, 0, 0.4, 0, -0.8, 0), (0, 0, 0.6, 0, -0.6, -0.5, 0), (0, 0, -0.6, 0, 0.6, -0.5, 0))
 
 
+def grasp_tilts(degrees=(30.0, -30.0)) -> list[np.ndarray]:
+    """Right-multipliers of a grasp pose turning it about its closing axis (the TCP's y) by each of
+    ``degrees``: the fingers stay on the same two sides of the handle while the approach leans. Held
+    rigidly through a door's arc, a top-down grasp of the oven's bar reaches the arm's joint limits at
+    16–42° while the same grasp turned 30° about its closing axis reaches 80° at every arc radius
+    (measured with IK along the hinge circle; README, "Open Oven")."""
+    out = []
+    for d in degrees:
+        a = np.radians(d)
+        R = np.eye(4)
+        R[0, 0], R[0, 2], R[2, 0], R[2, 2] = np.cos(a), np.sin(a), -np.sin(a), np.cos(a)
+        out.append(R)
+    return out
+
+
+def model_flow(articulation, flow_points: np.ndarray, *, step_deg: float = 2.0, step_m: float = 0.01,
+               max_frames: int = 60):
+    """The part's motion under its joint model (`d2f.flow.articulation.Articulation`, revolute or
+    prismatic) as a flow to plan from: the part's frame-0 points (of ``flow_points`` (T, n, 3)) moved
+    from q = 0 to the model's final opening ``q_final`` in even steps of ``step_deg`` [°] or
+    ``step_m`` [m] (at most ``max_frames``), every point visible. The dream's timing is not kept (its
+    slow start and the frames after release add nothing to follow); its extent is: the plan follows
+    the model to the dream's final opening, also where the tracks were lost or untrusted.
+
+    Returns (points (F, m, 3), visible (F, m), the part's point indices (m,)).
+    @throws ValueError a free model (no joint), or a final opening not beyond the start."""
+    art = articulation
+    if art.kind not in ("revolute", "prismatic"):
+        raise ValueError(f"expected a revolute or prismatic joint model, got {art.kind!r}")
+    qf = float(art.q_final)
+    if not np.isfinite(qf) or qf <= 0.0:
+        raise ValueError(f"the joint model's final opening {qf} is not beyond the start: nothing to follow")
+    step = np.radians(step_deg) if art.kind == "revolute" else step_m
+    F = int(np.clip(np.ceil(qf / step), 2, max_frames - 1)) + 1
+    idx = np.nonzero(art.part)[0]
+    pts = art.motion(np.asarray(flow_points)[0, idx], np.linspace(0.0, qf, F))
+    return pts, np.ones(pts.shape[:2], bool), idx
+
+
 def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan: dict, *, want: int = 3,
-                **options) -> list[GraspChoice]:
+                tilts=(), **options) -> list[GraspChoice]:
     """The grasps to try, best first: for each grasp in ``grasps.order`` (a `d2f.pipeline.grasp.GraspSet`)
     and each IK seed (``q_start``, it with the shoulder turned to the first grasp, and three wrist and
     elbow postures from each) the candidate and its flip whose pre-grasp and grasp have IK solutions,
     and the `plan_longest` plan of the flow (``points``/``visible``, robot base frame) from the grasp;
     per grasp the cheapest (`grasp_plan_cost`, then the nearer pre-grasp), stopping at one that follows
-    the whole flow within 1 cm; no further grasps once ``want`` of them work. Returns at most ``want``
+    the whole flow within 1 cm; no further grasps once ``want`` of them work. ``tilts``: further
+    variants of each candidate (right-multipliers, `grasp_tilts`), tried after the candidate and its
+    flip, each and its flip. Returns at most ``want``
     choices: those that work, the ones following the most of the flow first (in the order among
     equals), then the others by cost; empty when no grasp in the order is reachable. Used by ``d2f run``
     (`d2f.tasks.run`, which tries them in turn with the fingers' feel) and ``d2f plan``
@@ -177,7 +218,7 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
         pose = np.asarray(grasps.poses[gi], dtype=np.float64)
         done = False
         for seed_q in seeds:
-            for cand in (pose, flipped(pose)):
+            for cand in [pose, flipped(pose)] + [v for Tm in tilts for v in (pose @ Tm, flipped(pose @ Tm))]:
                 pre = cand.copy()
                 pre[:3, 3] -= 0.10 * cand[:3, 2]
                 r_pre = robot.ik(pre, seed_q)

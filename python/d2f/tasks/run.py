@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from d2f._json import write_json_atomic
-from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_window, hand_contact_frame, plan_flow, plan_longest,
-                              rigid_inliers, seen_prefix)
+from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
+                              plan_longest, rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
 
@@ -298,6 +298,9 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
         keep = np.r_[0, np.arange(max(t0, 1), t1)]
         points, visible = seen_prefix(region_points[keep], region_vis[keep])  # robot base frame (the camera's calibration)
         S.flow_window = {"frames": [int(t0), int(t1)], "of": int(flow.num_frames)}
+        model = _model_flow(flow, S, articulated and spec.kind != "cloth" and opts.interface == "flow")
+        if model is not None:  # the part's motion under its joint model, to the dream's final opening
+            points, visible = model
         kw = {"algorithm": opts.optimizer}
         if opts.max_evaluations is not None:
             kw["max_evaluations"] = opts.max_evaluations
@@ -309,7 +312,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # the grasps with a working plan, best first; one that the fingers feel go wrong (closed on
             # nothing, or pinching an edge: much narrower than the candidate's contact distance) is let
             # go and the next one tried — proprioception, what the robot's own gripper tells it
-            options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw)
+            options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw,
+                                       tilts=grasp_tilts() if model is not None and flow.articulation.kind == "revolute" else ())
             attempts, flips = [], []
             for choice in options:  # `d2f.pipeline.plan.GraspChoice`s
                 G, pre, q_pre, gi = choice.pose, choice.pre, choice.q_pre, choice.index
@@ -378,7 +382,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # release: a rigid object fully; a part no wider than the grasp came in (a finger behind a
             # handle would push the part back)
             world.gripper_open(0.08 if not articulated else min(0.08, width), 0.4)
-            S.execution["retreat_steps_done"], backed = _retreat(driver, robot, world)
+            art = flow.articulation if model is not None else None
+            S.execution["retreat_steps_done"], backed = _retreat(driver, robot, world, art)
             if backed is not None:
                 S.execution["retreat_fallback"] = backed
             driver.step(int(1.0 / world.timestep))
@@ -584,26 +589,79 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
     return gs, gs.info["articulated"]
 
 
-def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict):
+def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict, tilts=()):
     """Up to three grasps whose flow-following plan from the grasp works (kinematically, before
     moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses):
-    its `d2f.pipeline.plan.GraspChoice` list, the one to try first first."""
-    choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp, **kw)
+    its `d2f.pipeline.plan.GraspChoice` list, the one to try first first. ``tilts``: grasp variants
+    (`d2f.pipeline.plan.grasp_tilts`) for a door's arc."""
+    choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp,
+                          tilts=tilts, **kw)
     if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
     return choices
 
 
-def _retreat(driver, robot, world) -> tuple[int, str | None]:
+MODEL_MIN_CONFIDENCE = 0.3  # below it the joint model is not followed (the raw flow is)
+
+
+def _model_flow(flow, S, wanted: bool):
+    """(points, visible) of the part's motion under the flow's joint model (`d2f.pipeline.plan.model_flow`)
+    when the object is articulated and the model is revolute or prismatic with a confidence of at
+    least `MODEL_MIN_CONFIDENCE`; else None (the raw flow is followed). The summary's
+    ``provenance.articulation`` says which, and the model."""
+    from d2f.pipeline.plan import model_flow
+
+    if not wanted:
+        return None
+    rec = flow.provenance.get("articulation") or {"status": "not fitted"}
+    art = flow.articulation
+    info = {"status": rec.get("status", "ok"), "followed": False}
+    if art is not None:
+        unit = "deg" if art.kind == "revolute" else "m"
+        conv = np.degrees if art.kind == "revolute" else float
+        info.update(kind=art.kind, axis=np.round(art.axis, 4).tolist(), origin=np.round(art.origin, 4).tolist(),
+                    confidence=round(art.confidence, 3), criterion=art.criterion,
+                    residual_mm=round(1000 * art.residual_m, 2), trusted_frames=int(art.trusted.sum()),
+                    last_evidence_frame=int(art.last_evidence),
+                    sources={k: art.q_source.count(k) for k in sorted(set(art.q_source))},
+                    **{f"final_{unit}": round(float(conv(art.q_final)), 3) if np.isfinite(art.q_final) else None})
+    S.provenance["articulation"] = info
+    if art is None or art.kind == "free" or art.confidence < MODEL_MIN_CONFIDENCE:
+        info["why_not"] = ("no joint model" if art is None else "a free part: no joint" if art.kind == "free"
+                           else f"confidence {art.confidence:.2f} < {MODEL_MIN_CONFIDENCE}")
+        return None
+    try:
+        pts, vis, _ = model_flow(art, flow.points)
+    except ValueError as e:
+        info["why_not"] = str(e)
+        return None
+    info["followed"] = True
+    info["frames"] = int(len(pts))
+    return pts, vis
+
+
+def _retreat(driver, robot, world, articulation=None) -> tuple[int, str | None]:
     """Back out along the approach, then up (clear of a door that falls open); a step the IK cannot do
     straight is skipped; no straight way out at all: back out along the approach with the hand's
     orientation free (`Driver.back_out`), and only when that cannot either, lift the arm back with the
-    shoulder. Returns the straight steps done and, when none was, the fallback taken."""
+    shoulder — except from a part moved about its joint model (``articulation``), which the open hand
+    may still touch: the hand first moves 2 cm on along the part's motion (a finger that touches it
+    then opens it further, never back: a spring-balanced door stays where it is left, so a retreat
+    that drags it undoes the task) and is left where it is when no way out works. Returns the
+    straight steps done and, when none was, the fallback taken."""
     from d2f.tasks.execute import IkFailure
 
     back = driver.tcp()
     done = []
-    for offset in (-0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06]), -0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06])):
+    offsets = [-0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06]), -0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06])]
+    if articulation is not None:
+        p = back[:3, 3]
+        if articulation.kind == "revolute":
+            on = np.cross(articulation.axis, p - articulation.origin)
+        else:
+            on = np.asarray(articulation.axis, dtype=np.float64)
+        offsets.insert(0, 0.02 * on / max(float(np.linalg.norm(on)), 1e-9))
+    for offset in offsets:
         away = driver.tcp()
         away[:3, 3] += offset
         try:
@@ -616,6 +674,8 @@ def _retreat(driver, robot, world) -> tuple[int, str | None]:
     backed = driver.back_out(-back[:3, 2])
     if backed > 0.0:
         return 0, f"backed out {100 * backed:.1f} cm along the approach, the hand free to turn"
+    if articulation is not None:
+        return 0, "left where it let go (no way out that cannot drag the part back)"
     # no way out along the approach even with the hand free to turn: lift the arm back with the
     # shoulder (a last resort: it drags what the open hand still touches — at a 68° oven door, with
     # the elbow at its limit, this closed the door to 37° before the position-only back-out existed)
