@@ -157,7 +157,8 @@ def _shape_points(shape: dict) -> np.ndarray | None:
     ring = np.column_stack([np.cos(a), np.sin(a), np.zeros(8)])
     if kind == "sphere":
         r = float(shape["radius"])
-        return r * np.vstack([np.eye(3), -np.eye(3), np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T / np.sqrt(3)])
+        diagonals = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T / np.sqrt(3)
+        return r * np.vstack([np.eye(3), -np.eye(3), diagonals])
     if kind in ("cylinder", "capsule"):
         r, h = float(shape["radius"]), 0.5 * float(shape["length"])
         pts = [r * ring + [0, 0, z] for z in (-h, h)] + [np.array([[0, 0, -h], [0, 0, h]])]
@@ -397,9 +398,12 @@ class SimDreamer:
         if failure in ("morph", "hallucinate") and self.spec.kind != "rigid":
             raise ValueError(f"the dream failure {failure!r} copies the task's object: it needs a rigid task, not {self.spec.name}")
         if failure == "wrong_axis" and self.spec.kind != "articulated":
-            raise ValueError(f"the dream failure 'wrong_axis' moves a jointed part: it needs an articulated task, not {self.spec.name}")
-        if not (np.isfinite(wrong_tilt) and np.isfinite(wrong_shift) and 0 <= wrong_tilt <= np.pi / 2 and wrong_shift >= 0):
-            raise ValueError(f"expected wrong_tilt in [0, pi/2] rad and wrong_shift >= 0 m, got {wrong_tilt}, {wrong_shift}")
+            raise ValueError("the dream failure 'wrong_axis' moves a jointed part: it needs an articulated task, "
+                             f"not {self.spec.name}")
+        if not (np.isfinite(wrong_tilt) and np.isfinite(wrong_shift) and 0 <= wrong_tilt <= np.pi / 2
+                and wrong_shift >= 0):
+            raise ValueError(f"expected wrong_tilt in [0, pi/2] rad and wrong_shift >= 0 m, got {wrong_tilt}, "
+                             f"{wrong_shift}")
         self.wrong_tilt, self.wrong_shift = float(wrong_tilt), float(wrong_shift)
         self.failure = failure
         self.dream_seed = self.seed if dream_seed is None else int(dream_seed)
@@ -425,7 +429,8 @@ class SimDreamer:
 
         art, link = part_link(self.spec, d2f.sim.scene_path(self.scene))
         if any(ln.get("parent") == self.spec.joint for ln in art.get("links", [])):
-            raise ValueError(f"the dream failure 'wrong_axis' moves one link; {self.spec.object}/{self.spec.joint} has child links")
+            raise ValueError(f"the dream failure 'wrong_axis' moves one link; {self.spec.object}/{self.spec.joint} "
+                             "has child links")
         return {"name": "dream_part", "static": True, "shapes": copy.deepcopy(link["shapes"]),
                 "material": copy.deepcopy(link.get("material", art.get("base", {}).get("material", {}))),
                 "pose": {"xyz": (_AWAY + [0.5, 0.0, 0.0]).tolist()}}
@@ -573,7 +578,7 @@ class SimDreamer:
 
         return (lambda t: (_pose(R, pts[t]), None, held[t])), t_grasp, advance
 
-    # --- the failures (issue 13) ---------------------------------------------------------------------
+    # --- the failures (issues 13, 28) ---------------------------------------------------------------------
     def _wrong_axis(self, world, j: int, q_mid: float, plan: dict) -> dict:
         """The wrong-axis dream from the part's joint position ``q_mid`` at the switch frame on:
         {"motion": q -> the rigid motion (world) that replaces the true one from q_mid to q, "L_mid":
@@ -607,7 +612,7 @@ class SimDreamer:
             point = p + s2 * self.wrong_shift * np.cross(a, r)  # shifted across both
             rate = 1.0  # rad of the wrong turn per rad of the joint
             true = {"type": "revolute", "direction": a, "point": p}
-            how = (f"the hinge tilted {np.degrees(self.wrong_tilt):.0f} deg and shifted {self.wrong_shift * 100:.0f} cm")
+            how = f"the hinge tilted {np.degrees(self.wrong_tilt):.0f} deg and shifted {self.wrong_shift * 100:.0f} cm"
         else:
             slide = np.sign(d) * A[:3, 3] / np.linalg.norm(A[:3, 3])
             up = np.array([0.0, 0.0, 1.0]) - slide[2] * slide
@@ -624,15 +629,18 @@ class SimDreamer:
             rate = 1.0 / width  # the handle's arc as long as its slide
             true = {"type": "prismatic", "direction": slide, "point": handle}
             how = "a swing about an axis at the part's side edge instead of its slide"
+        # tilt_deg: the wrong axis against the true hinge (a drawer's swing axis stands across its slide);
+        # shift_m: the hinge moved across (revolute), the swing axis's distance from the handle (prismatic)
+        revolute = plan["type"] == "revolute"
         prov = {"switch_frame": self.frames // 2, "joint_position_at_switch": float(q_mid), "motion": how,
-                "tilt_deg": float(np.degrees(np.arccos(np.clip(abs(axis @ true["direction"]), 0, 1))))
-                if plan["type"] == "revolute" else 90.0,
-                "shift_m": float(self.wrong_shift) if plan["type"] == "revolute" else float(width)}
+                "tilt_deg": float(np.degrees(np.arccos(np.clip(abs(axis @ true["direction"]), 0, 1)))) if revolute
+                else 90.0, "shift_m": float(self.wrong_shift) if revolute else float(width)}
         frames = {"world": np.eye(4)}
         if world.has_robot:
             frames["robot"] = np.linalg.inv(np.asarray(world.robot_base_pose))
         for name, T in frames.items():
-            prov[name] = {"axis": {"direction": (T[:3, :3] @ axis).tolist(), "point": (T[:3, :3] @ point + T[:3, 3]).tolist()},
+            prov[name] = {"axis": {"direction": (T[:3, :3] @ axis).tolist(),
+                                   "point": (T[:3, :3] @ point + T[:3, 3]).tolist()},
                           "true": {"type": true["type"], "direction": (T[:3, :3] @ true["direction"]).tolist(),
                                    "point": (T[:3, :3] @ true["point"] + T[:3, 3]).tolist()}}
         return {"motion": lambda v: _about(axis, point, rate * (v - q_mid)), "L_mid": L1, "provenance": prov}
@@ -730,7 +738,8 @@ class SimDreamer:
             prov["target"] = plan
             if wrong is not None:
                 prov["wrong_axis"] = wrong["provenance"]
-                prov["final_joint_position_note"] = "the hidden true part's; the dreamed part turned about the wrong axis"
+                prov["final_joint_position_note"] = ("the hidden true part's; the dreamed part turned about the "
+                                                     "wrong axis")
         if rgb0 is not None:
             r0 = np.asarray(rgb0)
             prov["first_frame_max_diff_to_I0"] = int(np.abs(frames[0].astype(int) - r0.astype(int)).max()) \
