@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from d2f.flow.articulation import Articulation, ArticulationError, fit_articulation
+from d2f.flow.articulation import Articulation, ArticulationError, axis_consistency, fit_articulation
 from d2f.geometry import angle_about, axis_angle, kabsch
 
 
@@ -132,3 +132,21 @@ def test_geometry_kabsch_and_angles():
     np.testing.assert_allclose(Rk, R, atol=1e-9)
     np.testing.assert_allclose(t, [1, 2, 3], atol=1e-9)
     assert abs(angle_about(R, np.array([1, 2, 3]) / np.sqrt(14)) - 0.7) < 1e-9
+
+
+def test_a_part_that_turns_about_another_axis_partway_is_inconsistent():
+    P, V, a, o, theta = _door(T=40, final_deg=70.0, noise=0.001)
+    clean = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    r = axis_consistency(P, V, clean)
+    assert r["consistent"] is True and r["angle_deg"] < 3.0, r
+    # from frame 20 on, the door turns about a hinge tilted 30 deg (the paper's "wrong axis" failure)
+    b = axis_angle([0.0, 0.0, 1.0], np.radians(30.0)) @ a
+    W = P.copy()
+    for t in range(20, 40):
+        W[t] = (P[20] - o) @ axis_angle(b, theta[t] - theta[20]).T + o
+    art = fit_articulation(W, V, np.ones(P.shape[1], bool))
+    if art.kind == "free":  # one revolute model cannot explain it at all: no joint to follow either way
+        return
+    r = axis_consistency(W, V, art)
+    assert r["consistent"] is False and r["angle_deg"] > 20.0, r
+    assert "wrong axis" in r["reason"]

@@ -32,7 +32,7 @@ import numpy as np
 
 from d2f.geometry import angle_about, axis_angle, ransac_rigid, transform
 
-__all__ = ["Articulation", "ArticulationError", "CRITERION", "fit_articulation"]
+__all__ = ["Articulation", "ArticulationError", "CRITERION", "axis_consistency", "fit_articulation"]
 
 KINDS = ("revolute", "prismatic", "free")
 
@@ -430,3 +430,79 @@ def _finish(art: Articulation):
     excess = max(0.0, art.residual_m - art.residual_free_m)  # what the joint explains worse than free rigid fits
     art.confidence = float(np.clip(min(1.0, span / scale) * np.exp(-excess / 0.003)
                                    * min(1.0, art.trusted.sum() / 6.0), 0.0, 1.0))
+
+
+# The two halves' axes (or directions) may differ by at most AXIS_SPLIT_MAX_DEG, and a revolute axis's
+# lines pass within AXIS_SPLIT_MAX_M of each other at the part. Measured on the oven's dreams (seeds
+# 1000-1005, non-oracle): clean 1.4-6.0° and 1.2-4.3 cm (a half turns only 20-35°: its line is the
+# noisier of the two); the wrong_axis dream (a hinge tilted 30° and shifted 5 cm) 24-31°.
+AXIS_SPLIT_MAX_DEG = 12.0
+AXIS_SPLIT_MAX_M = 0.08
+
+
+def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation, *, tol_m: float = 0.012,
+                     min_points: int = 6, seed: int = 0) -> dict:
+    """Does the part move about one joint throughout? The trusted frames split in two halves in time;
+    each half's motion relative to its own first frame gives an axis (revolute: the common null vector
+    of Rₜ − I and a point on it; prismatic: the mean displacement's direction); the two must agree
+    within `AXIS_SPLIT_MAX_DEG` (and the revolute lines within `AXIS_SPLIT_MAX_M` of each other at the
+    part). The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV), turns the
+    part about another axis partway. Returns {"angle_deg", "distance_m", "consistent", "reason"};
+    ``consistent`` None when a half turns or moves too little to have an axis."""
+    P, V = np.asarray(points, dtype=np.float64), np.asarray(visible, bool)
+    frames = np.nonzero(art.trusted)[0]
+    out = {"angle_deg": None, "distance_m": None, "consistent": None, "reason": "too few trusted frames to split"}
+    if art.kind not in ("revolute", "prismatic") or len(frames) < 6:
+        return out
+    # split where the joint has gone half its trusted way (the motion, not the clock, is what is halved)
+    qs = np.abs(art.q[frames])
+    mid = frames[int(np.searchsorted(qs, 0.5 * qs.max()))] if qs.max() > 0 else frames[len(frames) // 2]
+    halves = [frames[frames <= mid], frames[frames >= mid]]
+    rng = np.random.default_rng(seed)
+    axes = []
+    for h in halves:
+        if len(h) < 3:
+            return {**out, "reason": "a half of the trusted frames has fewer than 3 frames"}
+        ref = h[0]
+        Rs, ts = [], []
+        for t in h[1:]:
+            m = np.nonzero(art.part & V[ref] & V[t])[0]
+            if len(m) < min_points:
+                continue
+            fit = ransac_rigid(P[ref, m], P[t, m], tol_m=tol_m, rng=rng)
+            if fit is None or fit[2].sum() < min_points:
+                continue
+            Rs.append(fit[0])
+            ts.append(fit[1])
+        if len(Rs) < 2:
+            return {**out, "reason": "a half has fewer than 2 rigid frames"}
+        c = P[ref, art.part & V[ref]].mean(axis=0)
+        if art.kind == "revolute":
+            turn = max(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)) for R in Rs)
+            if turn < np.radians(5.0):
+                return {**out, "reason": f"a half turns only {np.degrees(turn):.1f}°: no axis of its own"}
+            A = np.concatenate([R - np.eye(3) for R in Rs])
+            a = np.linalg.svd(A)[2][-1]
+            B = np.concatenate([np.eye(3) - R for R in Rs])
+            p = np.linalg.lstsq(B, np.concatenate(ts), rcond=None)[0]
+            axes.append((a, p + a * (a @ (c - p))))
+        else:
+            d = np.mean([(P[t, art.part & V[ref] & V[t]] - P[ref, art.part & V[ref] & V[t]]).mean(axis=0)
+                         for t in h[1:] if (art.part & V[ref] & V[t]).sum() >= min_points], axis=0)
+            if np.linalg.norm(d) < 0.005:
+                return {**out, "reason": "a half slides under 5 mm: no direction of its own"}
+            axes.append((d / np.linalg.norm(d), c))
+    (a1, p1), (a2, p2) = axes
+    ang = float(np.degrees(np.arccos(np.clip(abs(a1 @ a2), 0.0, 1.0))))
+    dist = None
+    if art.kind == "revolute":
+        w = p2 - p1
+        dist = float(np.linalg.norm(w - (w @ a1) * a1))
+    ok = ang <= AXIS_SPLIT_MAX_DEG and (dist is None or dist <= AXIS_SPLIT_MAX_M)
+    what = "axis" if art.kind == "revolute" else "direction"
+    reason = (f"the part's {what} in the second half of its motion is {ang:.1f}° from the first half's"
+              + (f", its line {100 * dist:.1f} cm away" if dist is not None else "")
+              + (" (consistent)" if ok else f": it turns about the wrong axis (at most {AXIS_SPLIT_MAX_DEG:.0f}°"
+                 + (f", {100 * AXIS_SPLIT_MAX_M:.0f} cm" if dist is not None else "") + ")"))
+    return {"angle_deg": round(ang, 2), "distance_m": None if dist is None else round(dist, 4), "consistent": bool(ok),
+            "reason": reason}

@@ -421,3 +421,21 @@ def _motion(tracks, visible) -> HealthCheck:
     sev = "ok" if v >= thr else "reject"
     return HealthCheck(sev, v, thr, [], f"the fastest track moves {v:.2f} px/frame on average" +
                        ("" if sev == "ok" else ": the object does not move"))
+
+
+def joint_axis_check(flow) -> HealthCheck:
+    """The flow's joint model (``flow.provenance["articulation"]``, `d2f.flow.articulation`) moves
+    its part about one axis throughout (`d2f.flow.articulation.axis_consistency`): a part that turns
+    about another axis partway — the paper's "revolving around the wrong axis" (Sec. IV) — is a
+    rejection; a flow without a revolute or prismatic model is not judged here (ok)."""
+    from d2f.flow.articulation import AXIS_SPLIT_MAX_DEG, axis_consistency
+
+    art = flow.articulation
+    if art is None or art.kind == "free":
+        rec = flow.provenance.get("articulation") or {}
+        why = rec.get("status") if art is None else art.criterion
+        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"no joint model to judge ({why})")
+    r = axis_consistency(flow.points, flow.visible, art)
+    if r["consistent"] is None:
+        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"not judged: {r['reason']}")
+    return HealthCheck("ok" if r["consistent"] else "reject", r["angle_deg"], AXIS_SPLIT_MAX_DEG, reason=r["reason"])

@@ -104,8 +104,12 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
         flow.thumb = None
     from d2f.flow.health import assess, tracker_evidence
 
-    flow.provenance["health"] = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=deformable,
-                                       **tracker_evidence(stages.tracker)).to_dict()
+    from d2f.flow.health import joint_axis_check
+
+    report = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=deformable,
+                    **tracker_evidence(stages.tracker))
+    report.checks["joint_axis"] = joint_axis_check(flow)
+    flow.provenance["health"] = report.to_dict()
     flow.provenance["localizer"] = getattr(localizer, "info", {}) or {}
     flow.provenance["first_frame_mean_abs_diff"] = round(diff, 2)
     flow.provenance["input_notes"] = list(inputs.notes)
