@@ -432,12 +432,11 @@ def _finish(art: Articulation):
                                    * min(1.0, art.trusted.sum() / 6.0), 0.0, 1.0))
 
 
-# The two halves' axes (or directions) may differ by at most AXIS_SPLIT_MAX_DEG, and a revolute axis's
-# lines pass within AXIS_SPLIT_MAX_M of each other at the part. Measured on the oven's dreams (seeds
-# 1000-1005, non-oracle): clean 1.4-6.0° and 1.2-4.3 cm (a half turns only 20-35°: its line is the
-# noisier of the two); the wrong_axis dream (a hinge tilted 30° and shifted 5 cm) 24-31°.
+# The two halves' axes (or directions) may differ by at most AXIS_SPLIT_MAX_DEG. Measured on the oven's
+# dreams (seeds 1000-1008, non-oracle): clean 0.8-6.0°; the wrong_axis dream (a hinge tilted 30° and
+# shifted 5 cm) 24-31°. The distance between the two halves' lines is reported, not judged: a half
+# that turns little places its line poorly (a clean dream's reached 18.9 cm, seed 1008).
 AXIS_SPLIT_MAX_DEG = 12.0
-AXIS_SPLIT_MAX_M = 0.08
 
 
 def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation, *, tol_m: float = 0.012,
@@ -445,10 +444,10 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
     """Does the part move about one joint throughout? The trusted frames split in two halves in time;
     each half's motion relative to its own first frame gives an axis (revolute: the common null vector
     of Rₜ − I and a point on it; prismatic: the mean displacement's direction); the two must agree
-    within `AXIS_SPLIT_MAX_DEG` (and the revolute lines within `AXIS_SPLIT_MAX_M` of each other at the
-    part). The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV), turns the
+    within `AXIS_SPLIT_MAX_DEG`. The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV), turns the
     part about another axis partway. Returns {"angle_deg", "distance_m", "consistent", "reason"};
-    ``consistent`` None when a half turns or moves too little to have an axis."""
+    ``consistent`` None when a half turns or moves too little to have an axis; the lines' distance
+    is reported only."""
     P, V = np.asarray(points, dtype=np.float64), np.asarray(visible, bool)
     frames = np.nonzero(art.trusted)[0]
     out = {"angle_deg": None, "distance_m": None, "consistent": None, "reason": "too few trusted frames to split"}
@@ -498,11 +497,10 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
     if art.kind == "revolute":
         w = p2 - p1
         dist = float(np.linalg.norm(w - (w @ a1) * a1))
-    ok = ang <= AXIS_SPLIT_MAX_DEG and (dist is None or dist <= AXIS_SPLIT_MAX_M)
+    ok = ang <= AXIS_SPLIT_MAX_DEG
     what = "axis" if art.kind == "revolute" else "direction"
     reason = (f"the part's {what} in the second half of its motion is {ang:.1f}° from the first half's"
               + (f", its line {100 * dist:.1f} cm away" if dist is not None else "")
-              + (" (consistent)" if ok else f": it turns about the wrong axis (at most {AXIS_SPLIT_MAX_DEG:.0f}°"
-                 + (f", {100 * AXIS_SPLIT_MAX_M:.0f} cm" if dist is not None else "") + ")"))
+              + (" (consistent)" if ok else f": it turns about the wrong axis (at most {AXIS_SPLIT_MAX_DEG:.0f}°)"))
     return {"angle_deg": round(ang, 2), "distance_m": None if dist is None else round(dist, 4), "consistent": bool(ok),
             "reason": reason}
