@@ -198,12 +198,16 @@ def test_scripted_opener_opens_the_door_with_every_body(name, reference):
     DoorEnv's action space alone, and both rewards rise to their completion values on the way."""
     from d2f.rl.scripted import run_scripted
 
+    # one deterministic scripted episode per body, asserting quantities with margin rather than its
+    # verdict: the hinge reaches 57-65 deg (success is 0.3 rad = 17.2 deg) by step 63-78 (of the 150
+    # allowed), measured on the three bodies — no last digit moves either across its line
     state = run_scripted(name, "state", seed=0)
-    assert state["success"] and state["steps_to_success"] < 150, state["steps_to_success"]
+    assert np.degrees(state["max_hinge"]) > 40.0, np.degrees(state["max_hinge"])
+    assert state["steps_to_success"] is not None and state["steps_to_success"] < 150, state["steps_to_success"]
     assert state["rewards"][0] < 0.2 and state["rewards"].max() == 1.0  # the state reward's completion: 1.0 once open
     assert state["max_handle"] <= 1.57 + 0.021  # the lever's hard limit holds under the arm's push
     flow = run_scripted(name, "flow", seed=0, flow=reference)
-    assert flow["success"] and flow["max_hinge"] > 0.3
+    assert np.degrees(flow["max_hinge"]) > 40.0, np.degrees(flow["max_hinge"])  # 57-65 deg measured, as above
     assert flow["r_particle"][0] < 0.1 and flow["r_particle"].max() == pytest.approx(0.75)  # t* = t_end: the video's end
     assert flow["rewards"][0] < 0.15 and flow["rewards"].max() > 0.75
 
