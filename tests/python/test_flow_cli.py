@@ -49,7 +49,7 @@ def test_flow_command_with_a_depth_video(files, capsys):
     assert np.median(np.linalg.norm(flow.points - gt, axis=2)[flow.visible]) < 0.01
     assert (d / "out" / "flow_tracks.mp4").stat().st_size > 1000
     health = json.loads((d / "out" / "flow.health.json").read_text())  # issue 13: the verdict beside the flow
-    assert set(health["checks"]) == {"camera_motion", "morphing", "hallucination", "track_survival", "motion"}
+    assert set(health["checks"]) == {"camera_motion", "morphing", "hallucination", "track_survival", "motion", "joint_axis"}
     assert health == flow.provenance["health"] and health["checks"]["camera_motion"]["severity"] == "ok"
     png = cv2.imread(str(d / "out" / "flow_3d.png"))
     assert png is not None and png.shape[0] > 100

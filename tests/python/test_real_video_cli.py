@@ -42,7 +42,7 @@ def test_flow_command_on_a_real_clip(tmp_path, capsys):
     health = json.loads((tmp_path / "flow.health.json").read_text())
     assert flow.provenance["backends"]["track"] == "d2f-motion"
     assert health == flow.provenance["health"] and health["usable"] is True, health
-    assert set(health["checks"]) == {"camera_motion", "morphing", "hallucination", "track_survival", "motion"}
+    assert set(health["checks"]) == {"camera_motion", "morphing", "hallucination", "track_survival", "motion", "joint_axis"}
     assert health["checks"]["camera_motion"]["severity"] == "ok" and health["checks"]["motion"]["severity"] == "ok"
     # the can rests for its first 50 frames: its lifted points stay on the table plane, 1 m away
     T = flow.points.shape[0]

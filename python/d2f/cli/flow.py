@@ -67,10 +67,11 @@ def run(args: argparse.Namespace) -> int:
                          hand=args.hand, part_masks=args.part_masks or None, parts=args.parts or None)
     opts = FlowOptions(n=args.num_points, seed=args.seed, movable_only=args.movable_only, smooth_window=args.smooth)
     flow = extract_flow(inputs, stages, opts, progress=not args.quiet)
-    from d2f.flow.health import assess, tracker_evidence
+    from d2f.flow.health import assess, joint_axis_check, tracker_evidence
 
     health = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=args.deformable,
                     **tracker_evidence(stages.tracker))
+    health.checks["joint_axis"] = joint_axis_check(flow)  # as d2f run's flow stage judges it
     flow.provenance["health"] = health.to_dict()
     flow.save(out)
     health.save(out.with_name(out.stem + ".health.json"))

@@ -427,9 +427,16 @@ def joint_axis_check(flow) -> HealthCheck:
     """The flow's joint model (``flow.provenance["articulation"]``, `d2f.flow.articulation`) moves
     its part about one axis throughout (`d2f.flow.articulation.axis_consistency`): a part that turns
     about another axis partway — the paper's "revolving around the wrong axis" (Sec. IV) — is a
-    rejection; a flow without a revolute or prismatic model is not judged here (ok)."""
+    rejection; a flow without a revolute or prismatic model, or of an object that moves as a whole
+    (under 15 % of its points still: `d2f.pipeline.grasp.ARTICULATED_STATIC_SHARE`'s rule on the
+    movable-part filter), is not judged here (ok)."""
     from d2f.flow.articulation import AXIS_SPLIT_MAX_DEG, axis_consistency
 
+    seen = np.asarray(flow.visible[0], bool)
+    still = float((~np.asarray(flow.movable, bool) & seen).sum()) / max(1, int(seen.sum()))
+    if still < 0.15:  # the whole object moves (a can carried, a T pushed): no part turns about a joint on it
+        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG,
+                           reason=f"not an articulated object ({100 * still:.0f} % of its points stay still, under 15 %)")
     art = flow.articulation
     if art is None or art.kind == "free":
         rec = flow.provenance.get("articulation") or {}
