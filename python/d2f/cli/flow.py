@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     health = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=args.deformable,
                     **tracker_evidence(stages.tracker))
-    health.checks["joint_axis"] = joint_axis_check(flow)  # as d2f run's flow stage judges it
+    health.checks["joint_axis"] = joint_axis_check(flow, args.deformable)  # as d2f run's flow stage judges it
     flow.provenance["health"] = health.to_dict()
     flow.save(out)
     health.save(out.with_name(out.stem + ".health.json"))

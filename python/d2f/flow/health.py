@@ -423,7 +423,7 @@ def _motion(tracks, visible) -> HealthCheck:
                        ("" if sev == "ok" else ": the object does not move"))
 
 
-def joint_axis_check(flow) -> HealthCheck:
+def joint_axis_check(flow, deformable: bool = False) -> HealthCheck:
     """The flow's joint model (``flow.provenance["articulation"]``, `d2f.flow.articulation`) moves
     its part about one axis throughout (`d2f.flow.articulation.axis_consistency`): a part that turns
     about another axis partway — the paper's "revolving around the wrong axis" (Sec. IV) — is a
@@ -432,6 +432,8 @@ def joint_axis_check(flow) -> HealthCheck:
     movable-part filter), is not judged here (ok)."""
     from d2f.flow.articulation import AXIS_SPLIT_MAX_DEG, axis_consistency
 
+    if deformable:  # a cloth bends: no rigid part turns about a joint on it
+        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason="not judged: a deformable object")
     seen = np.asarray(flow.visible[0], bool)
     still = float((~np.asarray(flow.movable, bool) & seen).sum()) / max(1, int(seen.sum()))
     if still < 0.15:  # the whole object moves (a can carried, a T pushed): no part turns about a joint on it

@@ -108,7 +108,7 @@ def perceive_flow(obs, video, localizer, *, num_points: int | None = None, depth
 
     report = assess(inputs.frames, flow.tracks_2d, flow.track_visible, flow.mask, deformable=deformable,
                     **tracker_evidence(stages.tracker))
-    report.checks["joint_axis"] = joint_axis_check(flow)
+    report.checks["joint_axis"] = joint_axis_check(flow, deformable)
     flow.provenance["health"] = report.to_dict()
     flow.provenance["localizer"] = getattr(localizer, "info", {}) or {}
     flow.provenance["first_frame_mean_abs_diff"] = round(diff, 2)
