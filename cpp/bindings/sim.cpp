@@ -204,6 +204,11 @@ void bind_sim(py::module_& parent) {
            },
            py::arg("q"), py::arg("qd") = py::none(),
            "Set the arm's joint-motor targets (q (N) clamped into the limits, qd (N) or zeros), held by step().")
+      .def("set_robot_torques", &World::set_robot_torques, py::arg("tau"),
+           "Torque control of the arm: (N) joint torques [N m] on top of gravity compensation, held by every following step "
+           "until set_robot_targets returns the arm to its motors.")
+      .def_property_readonly("robot_torque_control", &World::robot_torque_control,
+                             "Whether the arm is under torque control (set_robot_torques).")
       .def("follow_trajectory",
            [](World& w, const VectorRef& times, const Eigen::Ref<const Eigen::MatrixXd>& q, double settle_time, double kp, double kd) {
              TrajectoryOptions o;

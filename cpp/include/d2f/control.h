@@ -11,7 +11,7 @@
  * untouched) or NULL with a message in `err` (when `err` is not NULL).
  *
  * Real-time safety: d2f_trajectory_sample, d2f_trajectory_duration, d2f_trajectory_dof,
- * d2f_impedance_torque, d2f_watchdog_*, d2f_slot_update and d2f_slot_active never allocate, lock
+ * d2f_impedance_torque, d2f_cartesian_impedance_*, d2f_watchdog_*, d2f_slot_update and d2f_slot_active never allocate, lock
  * or throw. Loading, building, saving, freeing and d2f_slot_publish/collect do — call them outside the
  * tick.
  */
@@ -124,6 +124,52 @@ typedef struct d2f_impedance {
  *  is not finite (D2F_ERR_NOT_FINITE); outputs are untouched on error. */
 d2f_status d2f_impedance_torque(const d2f_impedance* gains, const double* q, const double* qd, const double* q_d,
                                 const double* qd_d, double* tau_out);
+
+/* ---- Cartesian impedance (pulling a door or a drawer compliantly) -------------------------------- */
+
+/** Largest translational stiffness [N/m] and rotational stiffness [N·m/rad] of the Cartesian law
+ *  (a Franka's own Cartesian impedance allows 3000 and 300). */
+#define D2F_MAX_CART_STIFFNESS 5000.0
+#define D2F_MAX_CART_ROT_STIFFNESS 500.0
+/** Largest force limit [N] and moment limit [N·m] of the Cartesian law. */
+#define D2F_MAX_CART_FORCE 200.0
+#define D2F_MAX_CART_MOMENT 40.0
+
+/** Gains and clamps of the Cartesian impedance law (Hogan's impedance control; the Jain & Kemp door
+ *  opener's "stiff along the arc, soft across it"):
+ *
+ *    F   = R (K ∘ (Rᵀ e) + D ∘ (Rᵀ ė)),  F = [f; m], ‖f‖ ≤ force_limit, ‖m‖ ≤ moment_limit
+ *    tau = Jᵀ F + (I − Jᵀ (J Jᵀ + λ I)⁻¹ J) (k_n (q_n − q) − d_n qd),  |tau_j| ≤ torque_limit[j]
+ *
+ *  e = [x_d − x; the rotation vector of R_d Rᵀ] and ė = [v_d − v; ω_d − ω], in the base frame; R =
+ *  `frame` (its columns the task axes in the base frame), in which K and D are diagonal: e.g. its
+ *  first axis along the door's arc (stiff), the other two across it (soft). q_n is a posture the
+ *  redundant joints are drawn to inside the Jacobian's null space. Gravity is not in tau: a torque-
+ *  controlled arm (a Franka's torque interface, d2f's Bullet arm) compensates it itself. */
+typedef struct d2f_cartesian_impedance {
+  size_t dof;
+  double frame[9];            /**< R_base_task, row-major, a rotation (orthonormal within 1e-6, det +1) */
+  double stiffness[6];        /**< [N/m ×3 in [0, D2F_MAX_CART_STIFFNESS], N·m/rad ×3 in [0, D2F_MAX_CART_ROT_STIFFNESS]] */
+  double damping[6];          /**< [N·s/m ×3, N·m·s/rad ×3], finite, ≥ 0 */
+  double force_limit;         /**< ‖f‖ ≤ this [N], in (0, D2F_MAX_CART_FORCE] */
+  double moment_limit;        /**< ‖m‖ ≤ this [N·m], in (0, D2F_MAX_CART_MOMENT] */
+  double nullspace_stiffness; /**< k_n [N·m/rad], finite, ≥ 0 */
+  double nullspace_damping;   /**< d_n [N·m·s/rad], finite, ≥ 0 */
+  double torque_limit[D2F_MAX_DOF]; /**< |tau_j| ≤ this [N·m], finite and > 0 */
+} d2f_cartesian_impedance;
+
+/** Checks the gains: D2F_OK, or D2F_ERR_SIZE (dof 0 or > D2F_MAX_DOF) / D2F_ERR_INVALID (a gain or
+ *  limit out of its range, `frame` not a rotation). `why` (may be NULL) gets a one-line reason. */
+d2f_status d2f_cartesian_impedance_check(const d2f_cartesian_impedance* gains, d2f_error* why);
+
+/** Computes tau (dof doubles) from the Jacobian (6×dof, row-major, rows [v; ω] of the TCP in the
+ *  base frame), the pose error e (6), the twist error ė (6), q, qd and the posture q_n (dof each).
+ *  Returns D2F_CLAMPED when the force, moment or a torque clamp acted; errors as
+ *  d2f_cartesian_impedance_check, D2F_ERR_NULL and D2F_ERR_NOT_FINITE (an input or the torque);
+ *  outputs are untouched on error. Never allocates, locks or throws. */
+d2f_status d2f_cartesian_impedance_torque(const d2f_cartesian_impedance* gains, const double* jacobian,
+                                          const double* pose_error, const double* twist_error, const double* q,
+                                          const double* qd, const double* q_null, double* tau_out);
 
 /* ---- stale-command watchdog ----------------------------------------------------------------------- */
 

@@ -3,6 +3,7 @@
 #include <d2f/control.h>
 #include <d2f/spline/joint_trajectory.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -374,6 +375,112 @@ d2f_status d2f_impedance_torque(const d2f_impedance* g, const double* q, const d
     tau[j] = t;
   }
   std::memcpy(tau_out, tau, n * sizeof(double));
+  return status;
+}
+
+extern "C++" {
+namespace {
+
+// One reason into `why` without allocating (snprintf into the fixed buffer).
+template <typename... Args>
+d2f_status cart_reason(d2f_error* why, d2f_status status, const char* format, Args... args) {
+  if (why != nullptr) {
+    why->status = status;
+    std::snprintf(why->message, sizeof(why->message), format, args...);
+  }
+  return status;
+}
+
+bool in_range(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+
+}  // namespace
+}  // extern "C++"
+
+d2f_status d2f_cartesian_impedance_check(const d2f_cartesian_impedance* g, d2f_error* why) {
+  if (g == nullptr) return cart_reason(why, D2F_ERR_NULL, "%s", "the Cartesian impedance gains are NULL");
+  if (g->dof == 0 || g->dof > D2F_MAX_DOF)
+    return cart_reason(why, D2F_ERR_SIZE, "need 1 <= dof <= %d, got %zu", D2F_MAX_DOF, g->dof);
+  for (int i = 0; i < 6; ++i) {
+    const double hi = i < 3 ? D2F_MAX_CART_STIFFNESS : D2F_MAX_CART_ROT_STIFFNESS;
+    if (!in_range(g->stiffness[i], 0.0, hi))
+      return cart_reason(why, D2F_ERR_INVALID, "stiffness[%d] = %g is outside [0, %g] %s", i, g->stiffness[i], hi,
+                         i < 3 ? "N/m" : "N m/rad");
+    if (!in_range(g->damping[i], 0.0, 1e6))
+      return cart_reason(why, D2F_ERR_INVALID, "damping[%d] = %g is not finite and >= 0", i, g->damping[i]);
+  }
+  if (!in_range(g->force_limit, 1e-9, D2F_MAX_CART_FORCE))
+    return cart_reason(why, D2F_ERR_INVALID, "force_limit = %g N is outside (0, %g]", g->force_limit, D2F_MAX_CART_FORCE);
+  if (!in_range(g->moment_limit, 1e-9, D2F_MAX_CART_MOMENT))
+    return cart_reason(why, D2F_ERR_INVALID, "moment_limit = %g N m is outside (0, %g]", g->moment_limit, D2F_MAX_CART_MOMENT);
+  if (!in_range(g->nullspace_stiffness, 0.0, 1e6) || !in_range(g->nullspace_damping, 0.0, 1e6))
+    return cart_reason(why, D2F_ERR_INVALID, "nullspace gains (%g, %g) must be finite and >= 0", g->nullspace_stiffness,
+                       g->nullspace_damping);
+  for (std::size_t j = 0; j < g->dof; ++j) {
+    if (!in_range(g->torque_limit[j], 1e-9, 1e6))
+      return cart_reason(why, D2F_ERR_INVALID, "torque_limit[%zu] = %g must be finite and > 0", j, g->torque_limit[j]);
+  }
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(g->frame);
+  const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) - R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+                     R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
+  if (!R.allFinite() || !((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6) || !(det > 0.0))
+    return cart_reason(why, D2F_ERR_INVALID, "%s", "frame is not a rotation matrix (orthonormal, det +1)");
+  return D2F_OK;
+}
+
+d2f_status d2f_cartesian_impedance_torque(const d2f_cartesian_impedance* g, const double* jacobian,
+                                          const double* pose_error, const double* twist_error, const double* q,
+                                          const double* qd, const double* q_null, double* tau_out) {
+  if (g == nullptr || jacobian == nullptr || pose_error == nullptr || twist_error == nullptr || q == nullptr ||
+      qd == nullptr || q_null == nullptr || tau_out == nullptr)
+    return D2F_ERR_NULL;
+  const d2f_status valid = d2f_cartesian_impedance_check(g, nullptr);
+  if (valid != D2F_OK) return valid;
+  const std::size_t n = g->dof;
+  if (!all_finite(jacobian, 6 * n) || !all_finite(pose_error, 6) || !all_finite(twist_error, 6) || !all_finite(q, n) ||
+      !all_finite(qd, n) || !all_finite(q_null, n))
+    return D2F_ERR_NOT_FINITE;
+  using Mat6N = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor, 6, D2F_MAX_DOF>;
+  using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, D2F_MAX_DOF, 1>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(g->frame);
+  const Eigen::Map<const Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>> Jmap(jacobian, 6, static_cast<Eigen::Index>(n));
+  const Mat6N J = Jmap;  // fixed-capacity storage: no heap
+  const Eigen::Map<const Vec6> e(pose_error), de(twist_error);
+  const Eigen::Map<const Vec6> K(g->stiffness), D(g->damping);
+  d2f_status status = D2F_OK;
+  // The wrench in the task frame, then in the base frame; its force and moment clamped by norm.
+  Vec6 F;
+  for (int b = 0; b < 2; ++b) {
+    const Eigen::Vector3d et = R.transpose() * e.segment<3>(3 * b), dt = R.transpose() * de.segment<3>(3 * b);
+    const Eigen::Vector3d ft = K.segment<3>(3 * b).cwiseProduct(et) + D.segment<3>(3 * b).cwiseProduct(dt);
+    Eigen::Vector3d f = R * ft;
+    const double limit = b == 0 ? g->force_limit : g->moment_limit, norm = f.norm();
+    if (norm > limit) {
+      f *= limit / norm;
+      status = D2F_CLAMPED;
+    }
+    F.segment<3>(3 * b) = f;
+  }
+  VecN tau = J.transpose() * F;
+  if (g->nullspace_stiffness > 0.0 || g->nullspace_damping > 0.0) {
+    const Eigen::Map<const VecN> qm(q, static_cast<Eigen::Index>(n)), qdm(qd, static_cast<Eigen::Index>(n)),
+        qn(q_null, static_cast<Eigen::Index>(n));
+    const VecN t0 = g->nullspace_stiffness * (qn - qm) - g->nullspace_damping * qdm;
+    // (I − Jᵀ (J Jᵀ + λ I)⁻¹ J) t0: the posture torque without its part along the task's wrench space
+    const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
+    const Vec6 y = A.ldlt().solve(J * t0);
+    tau += t0 - J.transpose() * y;
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    double t = tau[static_cast<Eigen::Index>(j)];
+    if (!std::isfinite(t)) return D2F_ERR_NOT_FINITE;
+    if (std::abs(t) > g->torque_limit[j]) {
+      t = std::copysign(g->torque_limit[j], t);
+      status = D2F_CLAMPED;
+    }
+    tau[static_cast<Eigen::Index>(j)] = t;
+  }
+  for (std::size_t j = 0; j < n; ++j) tau_out[j] = tau[static_cast<Eigen::Index>(j)];
   return status;
 }
 

@@ -212,6 +212,10 @@ struct World::Impl {
     double kp = 0.3, kd = 1.0;
     bool finger_force_mode = false;
     double finger_target = 0.04, finger_force = 0.0;
+    // Torque control of the arm (set_robot_torques): the motors let go, tau is applied each step on
+    // top of gravity compensation, as a Franka's torque interface does.
+    bool torque_mode = false;
+    Eigen::VectorXd tau;
     std::unique_ptr<kin::RobotModel> kinematics;  // base → panda_grasptarget, for the robot push
   };
 
@@ -758,9 +762,22 @@ struct World::Impl {
     if (robot) {
       Robot& r = *robot;
       r.body.mb->clearForcesAndTorques();
-      for (std::size_t i = 0; i < r.arm.size(); ++i) {
-        r.arm_motor[i]->setPositionTarget(r.q_target[static_cast<Eigen::Index>(i)], r.kp);
-        r.arm_motor[i]->setVelocityTarget(r.qd_target[static_cast<Eigen::Index>(i)], r.kd);
+      if (r.torque_mode) {
+        for (std::size_t i = 0; i < r.arm.size(); ++i) {
+          r.arm_motor[i]->setMaxAppliedImpulse(0.0);
+          const double limit = r.effort[r.arm[i]];
+          r.body.mb->addJointTorque(r.arm[i], std::clamp(r.tau[static_cast<Eigen::Index>(i)], -limit, limit));
+        }
+        // gravity compensation: each link's weight cancelled at its centre of mass (Bullet's own
+        // gravity is applied there too, in the step that follows)
+        const btVector3 g = to_bt(scene.physics.gravity);
+        for (int l = 0; l < r.body.mb->getNumLinks(); ++l) r.body.mb->addLinkForce(l, -g * r.body.mb->getLinkMass(l));
+      } else {
+        for (std::size_t i = 0; i < r.arm.size(); ++i) {
+          r.arm_motor[i]->setMaxAppliedImpulse(r.effort[r.arm[i]] * dt);
+          r.arm_motor[i]->setPositionTarget(r.q_target[static_cast<Eigen::Index>(i)], r.kp);
+          r.arm_motor[i]->setVelocityTarget(r.qd_target[static_cast<Eigen::Index>(i)], r.kd);
+        }
       }
       // The second finger mimics the first (URDF <mimic>, the hand's rack and pinion): it holds the
       // first's position with up to its URDF effort, so a grasped object cannot slide between them.
@@ -1294,6 +1311,7 @@ void World::set_robot_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
   r.q_target = q;
   r.qd_target.setZero();
+  r.torque_mode = false;
   impl_->update_kinematics(*r.body.mb);
 }
 
@@ -1303,7 +1321,17 @@ void World::set_robot_targets(const Eigen::Ref<const Eigen::VectorXd>& q, const 
   d2f::check_finite_vector(qd, r.q_target.size(), "qd");
   r.q_target = q.cwiseMax(r.arm_lower).cwiseMin(r.arm_upper);
   r.qd_target = qd;
+  r.torque_mode = false;
 }
+
+void World::set_robot_torques(const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  auto& r = const_cast<Impl::Robot&>(impl_->need_robot());
+  d2f::check_finite_vector(tau, r.q_target.size(), "tau");
+  r.tau = tau;
+  r.torque_mode = true;
+}
+
+bool World::robot_torque_control() const { return impl_->need_robot().torque_mode; }
 
 TrajectoryResult World::follow_trajectory(const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const Eigen::MatrixXd>& q,
                                           const TrajectoryOptions& options) {
@@ -1341,6 +1369,7 @@ TrajectoryResult World::follow_trajectory(const spline::JointTrajectory& traject
     trajectory.sample((s + 1) * dt, qref.data(), vref.data(), nullptr);
     r.q_target = qref;
     r.qd_target = vref;
+    r.torque_mode = false;
     impl_->step_once();
     ++result.steps;
     if (!impl_->state_finite()) {

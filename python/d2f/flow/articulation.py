@@ -32,7 +32,7 @@ import numpy as np
 
 from d2f.geometry import angle_about, axis_angle, ransac_rigid, transform
 
-__all__ = ["Articulation", "ArticulationError", "CRITERION", "axis_consistency", "fit_articulation"]
+__all__ = ["Articulation", "ArticulationError", "CRITERION", "axis_consistency", "fit_articulation", "opening_from_depth"]
 
 KINDS = ("revolute", "prismatic", "free")
 
@@ -283,6 +283,31 @@ def _q_from_depth(art, p0, depth, depth0, camera, grid, tol_m):
     if best is None:
         return None
     return best[0], best[2]
+
+
+def opening_from_depth(art: "Articulation", part_points0: np.ndarray, depth, depth0, camera, *,
+                       q_range: tuple[float, float] | None = None, step: float | None = None,
+                       tol_m: float = 0.018) -> tuple[float, float] | None:
+    """The part's joint value seen in one depth image (an observation after the robot moved it): the q
+    over ``q_range`` (default: 0 to 2.2 rad, or -0.1 to 0.6 m) whose posed frame-0 part points
+    ``part_points0`` the image shows best where the scene changed since ``depth0`` (the observation
+    before), as the depth video is searched past the tracks. Returns (q, the share of points agreeing)
+    or None (the part not in view)."""
+    P = np.asarray(part_points0, dtype=np.float64)
+    P = P[np.isfinite(P).all(axis=1)]
+    if len(P) > 400:
+        P = P[np.linspace(0, len(P) - 1, 400).astype(int)]
+    if art.kind == "revolute":
+        lo, hi = q_range or (0.0, 2.2)
+        st = step or np.radians(1.0)
+    elif art.kind == "prismatic":
+        lo, hi = q_range or (-0.1, 0.6)
+        st = step or 0.002
+    else:
+        raise ValueError(f"a {art.kind!r} part has no joint value to observe")
+    got = _q_from_depth(art, P, np.asarray(depth, dtype=np.float64), np.asarray(depth0, dtype=np.float64), camera,
+                        np.arange(lo, hi + 1e-9, st), tol_m)
+    return None if got is None or got[1] < 0.1 else got
 
 
 def fit_articulation(points: np.ndarray, visible: np.ndarray, part: np.ndarray, *, depth_video=None, camera=None,

@@ -423,27 +423,40 @@ def _motion(tracks, visible) -> HealthCheck:
                        ("" if sev == "ok" else ": the object does not move"))
 
 
+ARTICULATED_STILL_SHARE = 0.5  # joint_axis judges an object at least this share of whose query points stay still
+
+
 def joint_axis_check(flow, deformable: bool = False) -> HealthCheck:
     """The flow's joint model (``flow.provenance["articulation"]``, `d2f.flow.articulation`) moves
     its part about one axis throughout (`d2f.flow.articulation.axis_consistency`): a part that turns
     about another axis partway — the paper's "revolving around the wrong axis" (Sec. IV) — is a
-    rejection; a flow without a revolute or prismatic model, or of an object that moves as a whole
-    (under 15 % of its points still: `d2f.pipeline.grasp.ARTICULATED_STATIC_SHARE`'s rule on the
+    rejection; a flow without a revolute model (a slide's direction is too noisy to judge), or of an
+    object that moves as a whole (under `ARTICULATED_STILL_SHARE` of its query points still by the
     movable-part filter), is not judged here (ok)."""
     from d2f.flow.articulation import AXIS_SPLIT_MAX_DEG, axis_consistency
 
     if deformable:  # a cloth bends: no rigid part turns about a joint on it
         return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason="not judged: a deformable object")
-    seen = np.asarray(flow.visible[0], bool)
-    still = float((~np.asarray(flow.movable, bool) & seen).sum()) / max(1, int(seen.sum()))
-    if still < 0.15:  # the whole object moves (a can carried, a T pushed): no part turns about a joint on it
+    # over every query point (a run of an articulated task keeps only the movable part visible: its
+    # still points are then invisible, not absent)
+    movable = np.asarray(flow.movable, bool)
+    still = float((~movable).sum()) / max(1, movable.size)
+    if still < ARTICULATED_STILL_SHARE:
+        # the object moves as a whole (a can carried, bread lifted: 35-38 % of its queries still, the
+        # table and bowl rims its mask takes in) — no part of it turns about a joint; a door's or a
+        # drawer's body stays (74-78 % still on the development dreams)
         return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG,
-                           reason=f"not an articulated object ({100 * still:.0f} % of its points stay still, under 15 %)")
+                           reason=f"not an articulated object ({100 * still:.0f} % of its points stay still, "
+                                  f"under {100 * ARTICULATED_STILL_SHARE:.0f} %)")
     art = flow.articulation
     if art is None or art.kind == "free":
         rec = flow.provenance.get("articulation") or {}
         why = rec.get("status") if art is None else art.criterion
         return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"no joint model to judge ({why})")
+    if art.kind != "revolute":
+        # a slide's direction from the halves of a drawer's short, straight motion varies by 12-21° on
+        # clean dreams (development seeds 2, 1000-1005): too noisy to refuse on
+        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"not judged: a {art.kind} joint (only a hinge's axis is)")
     r = axis_consistency(flow.points, flow.visible, art)
     if r["consistent"] is None:
         return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"not judged: {r['reason']}")

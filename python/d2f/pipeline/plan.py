@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_tilts", "grasp_window", "hand_contact_frame", "interface_track",
+__all__ = ["INTERFACES", "GraspChoice", "grasp_plans", "grasp_rolls", "grasp_tilts", "grasp_window", "hand_contact_frame", "interface_track",
            "model_flow", "plan_flow", "plan_longest", "with_approach"]
 
 INTERFACES = ("flow", "avdc", "rigvid")  # ours, and the paper's two baselines (Sec. IV, Table "Comparisons ...")
@@ -166,6 +166,21 @@ def grasp_tilts(degrees=(30.0, -30.0)) -> list[np.ndarray]:
     return out
 
 
+def grasp_rolls(degrees=(90.0, -90.0)) -> list[np.ndarray]:
+    """Right-multipliers of a grasp pose turning it about its TCP x (the handle's length, the fingers
+    closing across it) by each of ``degrees``: the fingers stay on two opposite faces of the bar while
+    the approach turns about it — a top-down grasp of a door's bar becomes a front grasp (approach
+    horizontal, fingers above and below the bar), which a door falling open does not drive into the
+    table (the top-down hand's 20 cm width does, at about 60° on the oven)."""
+    out = []
+    for d in degrees:
+        a = np.radians(d)
+        R = np.eye(4)
+        R[1, 1], R[1, 2], R[2, 1], R[2, 2] = np.cos(a), -np.sin(a), np.sin(a), np.cos(a)
+        out.append(R)
+    return out
+
+
 def model_flow(articulation, flow_points: np.ndarray, *, step_deg: float = 2.0, step_m: float = 0.01,
                max_frames: int = 60):
     """The part's motion under its joint model (`d2f.flow.articulation.Articulation`, revolute or
@@ -191,7 +206,7 @@ def model_flow(articulation, flow_points: np.ndarray, *, step_deg: float = 2.0, 
 
 
 def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan: dict, *, want: int = 3,
-                tilts=(), **options) -> list[GraspChoice]:
+                tilts=(), clearance=None, approach_ok=None, **options) -> list[GraspChoice]:
     """The grasps to try, best first: for each grasp in ``grasps.order`` (a `d2f.pipeline.grasp.GraspSet`)
     and each IK seed (``q_start``, it with the shoulder turned to the first grasp, and three wrist and
     elbow postures from each) the candidate and its flip whose pre-grasp and grasp have IK solutions,
@@ -203,7 +218,10 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
     choices: those that work, the ones following the most of the flow first (in the order among
     equals), then the others by cost; empty when no grasp in the order is reachable. Used by ``d2f run``
     (`d2f.tasks.run`, which tries them in turn with the fingers' feel) and ``d2f plan``
-    (`d2f.pipeline.run.plan_from_grasps`, which takes the first)."""
+    (`d2f.pipeline.run.plan_from_grasps`, which takes the first). ``clearance``: a callable (plan →
+    the arm's least clearance [m], e.g. `d2f.pipeline.clearance.RobotClearance` above the table): a plan under 5 mm does not
+    work (cost + 100). ``approach_ok``: a callable (TCP pose → bool) that a candidate must pass (e.g.
+    approaching from the camera's side, not from inside the part)."""
     from d2f.pipeline.grasp import flipped
 
     q_start = np.asarray(q_start, dtype=np.float64)
@@ -219,6 +237,8 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
         done = False
         for seed_q in seeds:
             for cand in [pose, flipped(pose)] + [v for Tm in tilts for v in (pose @ Tm, flipped(pose @ Tm))]:
+                if approach_ok is not None and not approach_ok(cand):
+                    continue
                 pre = cand.copy()
                 pre[:3, 3] -= 0.10 * cand[:3, 2]
                 r_pre = robot.ik(pre, seed_q)
@@ -231,6 +251,8 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
                 try:
                     trial, _ = plan_longest(robot, q_g, points, visible, steps, joint_plan, **options)
                     plan_cost, done = grasp_plan_cost(trial, len(points))  # the whole flow followed first
+                    if clearance is not None and clearance(trial) < 0.005:
+                        plan_cost, done = plan_cost + 100.0, False  # the hand would meet the table
                 except ValueError:
                     trial, plan_cost, done = None, np.inf, False
                 cost = plan_cost + 0.01 * float(np.abs(q_pre - q_start).sum())  # then the nearer pre-grasp

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from d2f._json import write_json_atomic
-from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
+from d2f.pipeline.clearance import RobotClearance
+from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_rolls, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
                               plan_longest, rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
@@ -86,6 +87,7 @@ class RunOptions:
     video_max_area: int | None = None    # the model's frame area [px^2] (None: the model's; smaller needs less memory)
     optimizer: str = "lm"         # the flow-tracking solver (RigidGraspOptions.algorithm): lm, lbfgs, … (issue 19)
     interface: str = "flow"       # flow (ours) | avdc | rigvid: d2f.pipeline.plan.INTERFACES (issue 16)
+    compliant: bool = True        # a part followed by its joint model is pulled compliantly (d2f.tasks.compliant); False: the rigid plan
 
 
 GENERATORS = ("sim", "file", "wan", "cogvideox", "ltx")
@@ -143,6 +145,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
     from d2f.sim.oracle import SimOracle
     from d2f.sim.robot import observe
     from d2f.tasks.dreamer import SimDreamer
+    from d2f.tasks.compliant import pull_about_joint
     from d2f.tasks.execute import Driver, IkFailure
     from d2f.video import FileGenerator, prompt_for
 
@@ -312,8 +315,19 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             # the grasps with a working plan, best first; one that the fingers feel go wrong (closed on
             # nothing, or pinching an edge: much narrower than the candidate's contact distance) is let
             # go and the next one tried — proprioception, what the robot's own gripper tells it
+            revolute = model is not None and flow.articulation.kind == "revolute"
+            scene_info = grasps.info.get("scene") or {}
+            extra = {}
+            if revolute and "plane_normal" in scene_info:
+                # about a hinge: also front grasps of the bar (rolled about it), none whose hand would
+                # meet the table along the arc, none approaching from inside the part (away from the camera)
+                cam = np.asarray(obs.camera.T_robot_cam)[:3, 3]
+                n, off = scene_info["plane_normal"], float(scene_info["plane_offset"])
+                rc = RobotClearance(robot, d2f_robot_path())
+                extra = {"clearance": lambda plan: rc.height_above(plan.waypoints, n, off),
+                         "approach_ok": lambda G: float(G[:3, 2] @ (G[:3, 3] - cam)) >= -0.2 * float(np.linalg.norm(G[:3, 3] - cam))}
             options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw,
-                                       tilts=grasp_tilts() if model is not None and flow.articulation.kind == "revolute" else ())
+                                       tilts=(grasp_tilts() + grasp_rolls()) if revolute else (), **extra)
             attempts, flips = [], []
             for choice in options:  # `d2f.pipeline.plan.GraspChoice`s
                 G, pre, q_pre, gi = choice.pose, choice.pre, choice.q_pre, choice.index
@@ -344,6 +358,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             if gi != grasps.chosen:
                 S.grasp.update(index=gi, note="a later grasp in the order: the first had no working plan or did not hold")
             S.grasp.update(pose=G.round(5).tolist(), width_m=round(width, 4), view=grasps.views[gi], attempts=attempts)
+            if "clearance" in extra and choice.plan is not None:
+                S.grasp["table_clearance_m"] = round(extra["clearance"](choice.plan), 4)
             if flips:
                 S.grasp["approach_flips"] = flips
             S.grasp["closed_width_m"] = round(float(g.width), 4)
@@ -372,7 +388,17 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
 
         with stage("execute"):
             S.executed = True
-            driver.follow(p.trajectory, settle=0.25)
+            art = flow.articulation if model is not None else None
+            pull = None
+            if art is not None and opts.compliant:
+                # about the joint model: a compliant closed-loop pull (`d2f.tasks.compliant`), the rigid
+                # plan its posture; the goal the dream's final opening (a prismatic part: on to its stop)
+                traj = p.trajectory
+                pull = pull_about_joint(driver, art, float(art.q_final),
+                                        posture=lambda f: traj.sample(np.array([f * float(traj.times[-1])]))[0][0],
+                                        until_stopped=art.kind == "prismatic")
+            else:
+                driver.follow(p.trajectory, settle=0.25)
             tcp_end = driver.tcp()
             S.execution = {"max_tracking_error_rad": round(driver.max_tracking_error, 4),
                            "tcp_error_m": round(float(np.linalg.norm(tcp_end[:3, 3] - p.tcp_poses[-1][:3, 3])), 4),
@@ -381,14 +407,18 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             closed_on_nothing = world.gripper_width < 0.004 and spec.kind != "cloth"
             # release: a rigid object fully; a part no wider than the grasp came in (a finger behind a
             # handle would push the part back)
+            if pull is not None:
+                S.execution["pull"] = pull.to_dict()
+                held_at = driver.tcp()  # where the handle is let go: the hand's own kinematics
             world.gripper_open(0.08 if not articulated else min(0.08, width), 0.4)
-            art = flow.articulation if model is not None else None
             S.execution["retreat_steps_done"], backed = _retreat(driver, robot, world, art)
             if backed is not None:
                 S.execution["retreat_fallback"] = backed
             driver.step(int(1.0 / world.timestep))
             if closed_on_nothing:
                 S.execution["lost_grasp"] = True
+            if pull is not None and art.kind == "revolute":
+                S.execution["finish"] = _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width, scene_info, opts)
     except _Failure as f:
         S.fail(f.stage, f.reason)
     except IkFailure as e:
@@ -589,13 +619,14 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
     return gs, gs.info["articulated"]
 
 
-def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict, tilts=()):
+def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict, tilts=(),
+                     clearance=None, approach_ok=None):
     """Up to three grasps whose flow-following plan from the grasp works (kinematically, before
     moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses):
     its `d2f.pipeline.plan.GraspChoice` list, the one to try first first. ``tilts``: grasp variants
     (`d2f.pipeline.plan.grasp_tilts`) for a door's arc."""
     choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp,
-                          tilts=tilts, **kw)
+                          tilts=tilts, clearance=clearance, approach_ok=approach_ok, **kw)
     if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
     return choices
@@ -640,6 +671,134 @@ def _model_flow(flow, S, wanted: bool):
     return pts, vis
 
 
+def _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width: float, scene_info: dict,
+                    opts: RunOptions, tries: int = 2) -> dict:
+    """After a compliant pull of a revolute part: re-observe with the task camera (RGB-D only, the robot
+    in view), estimate the part's opening from the depth (`d2f.flow.articulation.opening_from_depth`,
+    about the axis the pull refitted from the hand's path), and while it is short of the dream's final
+    opening by more than 3 deg (at most ``tries`` times): grasp the handle again where it now is (where
+    the hand let it go, ``held_at``, moved by the joint if the part was seen elsewhere since) and pull on (`d2f.tasks.compliant.plan_regrasp`), or push the part on with the closed fingers on its
+    inner face (`d2f.tasks.compliant.plan_push`) — whichever the arm can follow farther — then observe
+    again. Returns what was seen and done."""
+    from dataclasses import replace
+
+    from d2f.flow.articulation import opening_from_depth
+    from d2f.sim.robot import observe
+    from d2f.tasks.compliant import plan_push, plan_regrasp, pull_about_joint
+    from d2f.tasks.execute import IkFailure
+
+    est = replace(art, axis=np.asarray(pull.axis), origin=np.asarray(pull.origin)) if pull.refits else art
+    p0 = np.asarray(flow.points)[0, art.part]
+    # the part's surface as the observation's own depth D0 shows it at the query pixels (the flow's
+    # frame-0 points carry the video's depth: the dream's relative depth aligned to D0, centimetres off)
+    uv = np.round(np.asarray(flow.query_px)[art.part]).astype(int)
+    H, W = obs.depth.shape
+    ok = (uv[:, 0] >= 0) & (uv[:, 0] < W) & (uv[:, 1] >= 0) & (uv[:, 1] < H)
+    z = np.zeros(len(uv))
+    z[ok] = obs.depth[uv[ok, 1], uv[ok, 0]]
+    ok &= z > 0
+    if ok.sum() >= 20:
+        p0 = obs.camera.cam_to_robot(obs.camera.backproject(uv[ok].astype(np.float64), z[ok]))
+    goal = float(art.q_final)
+
+    def seen():
+        got = opening_from_depth(est, p0, observe(world, opts.camera, hide_robot=False).depth, obs.depth, obs.camera)
+        return None if got is None else got[0]
+
+    out = {"axis_from": "the hand's path" if pull.refits else "the flow's model", "goal_deg": round(float(np.degrees(goal)), 2),
+           "moves": []}
+    rc = RobotClearance(robot, d2f_robot_path()) if "plane_normal" in scene_info else None
+    n, off = scene_info.get("plane_normal"), float(scene_info.get("plane_offset", 0.0))
+    def fused(q_obs, q_hand):
+        # the hand's measured progress about the refitted axis (proprioception, while the grasp held)
+        # is the finer estimate; the observation decides where they disagree (the part moved after
+        # the release) or the hand's value is unknown
+        if q_obs is None:
+            return q_hand
+        if q_hand is not None and abs(q_obs - q_hand) <= np.radians(10.0):
+            return q_hand
+        return q_obs
+
+    q_obs = seen()
+    q_hand = float(pull.progress) if pull.status != "slipped" else None
+    q_seen = fused(q_obs, q_hand)
+    q_held = q_hand if q_hand is not None else q_seen  # the part's opening when the hand let go at held_at
+    out["observed_deg"] = None if q_obs is None else round(float(np.degrees(q_obs)), 2)
+    out["hand_deg"] = None if q_hand is None else round(float(np.degrees(q_hand)), 2)
+    for _ in range(tries):
+        if q_seen is None:
+            out["status"] = "the part was not found in the observation"
+            return out
+        if q_seen >= goal - np.radians(3.0):
+            out["status"] = "open as dreamed"
+            return out
+        target = goal + np.radians(5.0)
+        handle = est.pose(q_seen - q_held) @ held_at
+        regrasp = plan_regrasp(robot, est, q_seen, target, handle, np.asarray(world.robot_q),
+                               clearance=None if rc is None else (lambda qs: rc.height_above(qs, n, off, width=width)))
+        push = plan_push(robot, est, q_seen, target, p0, np.asarray(world.robot_q),
+                         clearance=None if rc is None else (lambda qs: rc.height_above(qs, n, off, width=0.0)))
+        move = max((m for m in (regrasp, push) if m is not None), key=lambda m: m.to, default=None)
+        if move is None:
+            out["status"] = "short, and no second pull or push the arm can make"
+            return out
+        kind = "pull" if move is regrasp else "push"
+        rec = {"kind": kind, "from_deg": round(float(np.degrees(q_seen)), 2), "planned_to_deg": round(float(np.degrees(move.to)), 2)}
+        out["moves"].append(rec)
+        try:
+            # over the part, not through it: up above its highest point (a push: the pre-push lies
+            # beyond the part), across, down to the pre-pose
+            Tq = est.pose(q_seen)
+            top = float((p0 @ Tq[:3, :3].T + Tq[:3, 3])[:, 2].max()) + (0.12 if kind == "push" else 0.0)
+            top = max(top, float(move.pre[2, 3]))
+            rise = top - float(driver.tcp()[2, 3])
+            if rise > 0.02:
+                driver.back_out(np.array([0.0, 0.0, 1.0]), distance=rise, step=0.01, duration=1.0, min_distance=0.0)
+            over = move.pre.copy()
+            over[2, 3] = max(over[2, 3], top)
+            q_over = driver.ik(over, move.q_pre)
+            world.gripper_open(0.0 if kind == "push" else min(0.08, width), 0.4)
+            driver.move_joints(q_over)
+            if np.abs(over[:3, 3] - move.pre[:3, 3]).max() > 1e-6:
+                driver.line(over, move.pre, q_over, steps=6, duration=0.8)
+            driver.line(move.pre, move.start, move.q_pre, steps=6, duration=0.8)
+        except IkFailure as e:
+            rec["status"] = f"its approach failed ({e})"
+            break
+        if kind == "pull":
+            world.gripper_close(opts.grip_force, 0.6)
+            driver.step(24)
+            if float(world.gripper_width) < 0.004:
+                rec["status"] = "the fingers closed on nothing"
+                world.gripper_open(min(0.08, width), 0.4)
+                break
+        res = pull_about_joint(driver, est, (move.gap / move.radius if kind == "push" else 0.0) + (move.to - q_seen),
+                               until_stopped=True, holding=kind == "pull")
+        rec.update(res.to_dict())
+        if kind == "pull":
+            held_at = driver.tcp()
+        world.gripper_open(min(0.08, width) if kind == "pull" else 0.0, 0.4)
+        _retreat(driver, robot, world, est)
+        driver.step(int(0.5 / world.timestep))
+        q_obs = seen()
+        q_hand = q_seen + float(res.progress) if kind == "pull" and res.status != "slipped" else None
+        rec["observed_after_deg"] = None if q_obs is None else round(float(np.degrees(q_obs)), 2)
+        q_seen = fused(q_obs, q_hand)
+        if kind == "pull":
+            q_held = q_hand if q_hand is not None else q_seen
+        elif q_seen is not None:  # a push moved the part away from where the hand last let it go
+            held_at = est.pose(q_seen - q_held) @ held_at
+            q_held = q_seen
+    out["status"] = "finished" if q_seen is not None and q_seen >= goal - np.radians(3.0) else "short after the finishing moves"
+    return out
+
+
+def d2f_robot_path():
+    import d2f.robots
+
+    return d2f.robots.path("franka_panda")
+
+
 def _retreat(driver, robot, world, articulation=None) -> tuple[int, str | None]:
     """Back out along the approach, then up (clear of a door that falls open); a step the IK cannot do
     straight is skipped; no straight way out at all: back out along the approach with the hand's
@@ -661,6 +820,39 @@ def _retreat(driver, robot, world, articulation=None) -> tuple[int, str | None]:
         else:
             on = np.asarray(articulation.axis, dtype=np.float64)
         offsets.insert(0, 0.02 * on / max(float(np.linalg.norm(on)), 1e-9))
+    if articulation is not None:
+        # about a joint: on along the part's motion, then out along the approach (straight, else with
+        # the hand free to turn); up only once out — the fingers still around a handle would lift it
+        # back (measured: a 66.7° oven door dragged to 47.3° by the two lifts after a failed back-out)
+        out_steps = []
+        for offset in offsets[:1]:
+            away = driver.tcp()
+            away[:3, 3] += offset
+            try:
+                driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
+                out_steps.append(True)
+            except IkFailure:
+                out_steps.append(False)
+        approach = -driver.tcp()[:3, 2]
+        away = driver.tcp()
+        away[:3, 3] += 0.06 * approach
+        try:
+            driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
+            free = True
+        except IkFailure:
+            free = driver.back_out(approach) >= 0.04
+        out_steps.append(free)
+        if not free:
+            return int(sum(out_steps)), "left where it let go (no way out that cannot drag the part back)"
+        for _ in range(2):
+            away = driver.tcp()
+            away[:3, 3] += [0.0, 0.0, 0.06]
+            try:
+                driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
+                out_steps.append(True)
+            except IkFailure:
+                out_steps.append(False)
+        return int(sum(out_steps)), None
     for offset in offsets:
         away = driver.tcp()
         away[:3, 3] += offset

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -314,6 +315,84 @@ TEST(Control, ImpedanceLawAndClamps) {
   EXPECT_EQ(d2f_impedance_torque(&g, zero, zero, zero, zero, tau), D2F_ERR_SIZE);
 }
 
+// ---- the Cartesian impedance law
+
+d2f_cartesian_impedance cartesian_gains(std::size_t dof) {
+  d2f_cartesian_impedance g{};
+  g.dof = dof;
+  const double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::memcpy(g.frame, R, sizeof(R));
+  const double k[6] = {1000, 100, 100, 20, 20, 20}, d[6] = {60, 20, 20, 1, 1, 1};
+  std::memcpy(g.stiffness, k, sizeof(k));
+  std::memcpy(g.damping, d, sizeof(d));
+  g.force_limit = 30.0;
+  g.moment_limit = 5.0;
+  g.nullspace_stiffness = 10.0;
+  g.nullspace_damping = 1.0;
+  for (std::size_t j = 0; j < dof; ++j) g.torque_limit[j] = 80.0;
+  return g;
+}
+
+TEST(Control, CartesianLawIsJacobianTransposeOfTheTaskFrameWrench) {
+  // a task frame turned 90 deg about z: its first (stiff) axis is the base y
+  d2f_cartesian_impedance g = cartesian_gains(6);
+  g.nullspace_stiffness = g.nullspace_damping = 0.0;
+  const double R[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+  std::memcpy(g.frame, R, sizeof(R));
+  double J[36] = {0};
+  for (int i = 0; i < 6; ++i) J[i * 6 + i] = 1.0;  // identity: tau is the wrench
+  const double e[6] = {0.01, 0.01, 0, 0, 0, 0.1}, de[6] = {0}, z[6] = {0};
+  double tau[6];
+  ASSERT_EQ(d2f_cartesian_impedance_torque(&g, J, e, de, z, z, z, tau), D2F_OK);
+  EXPECT_NEAR(tau[0], 100 * 0.01, 1e-12);   // base x is the task's second axis: soft
+  EXPECT_NEAR(tau[1], 1000 * 0.01, 1e-12);  // base y the first: stiff
+  EXPECT_NEAR(tau[5], 20 * 0.1, 1e-12);
+}
+
+TEST(Control, CartesianLawClampsTheForceAndKeepsThePostureOutOfTheTask) {
+  d2f_cartesian_impedance g = cartesian_gains(7);
+  double J[42];
+  for (int i = 0; i < 42; ++i) J[i] = std::cos(0.7 * i + 0.3);
+  const double e[6] = {0.2, 0, 0, 0, 0, 0}, de[6] = {0}, q[7] = {0}, qd[7] = {0};
+  const double qn[7] = {0.5, -0.3, 0.2, 0.1, -0.4, 0.3, 0.2};
+  double tau[7];
+  ASSERT_EQ(d2f_cartesian_impedance_torque(&g, J, e, de, q, qd, qn, tau), D2F_CLAMPED);  // 200 N > 30 N
+  // tau = Jᵀ f (|f| = 30 N along x) + a null-space part that J maps to no task velocity: J·(tau − Jᵀ f) ≈ 0
+  double r[6] = {0};
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 7; ++j) r[i] += J[i * 7 + j] * (tau[j] - J[0 * 7 + j] * 30.0);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(r[i], 0.0, 1e-4) << i;
+}
+
+TEST(Control, CartesianGainsOutOfRangeAreRefusedWithAReason) {
+  d2f_cartesian_impedance g = cartesian_gains(7);
+  d2f_error why{};
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_OK);
+  g.stiffness[0] = 1e5;
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("stiffness[0]"), std::string::npos) << why.message;
+  g = cartesian_gains(7);
+  g.force_limit = 0.0;
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("force_limit"), std::string::npos) << why.message;
+  g = cartesian_gains(7);
+  g.frame[0] = 2.0;  // not a rotation
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_ERR_INVALID);
+  g = cartesian_gains(7);
+  const double R[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1};  // a reflection
+  std::memcpy(g.frame, R, sizeof(R));
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_ERR_INVALID);
+  g = cartesian_gains(0);
+  EXPECT_EQ(d2f_cartesian_impedance_check(&g, &why), D2F_ERR_SIZE);
+  // the torque call refuses the same, and NaN inputs, leaving the output untouched
+  g = cartesian_gains(7);
+  double J[42] = {0}, e[6] = {0}, de[6] = {0}, q[7] = {0}, tau[7] = {7, 7, 7, 7, 7, 7, 7};
+  e[2] = std::nan("");
+  EXPECT_EQ(d2f_cartesian_impedance_torque(&g, J, e, de, q, q, q, tau), D2F_ERR_NOT_FINITE);
+  EXPECT_EQ(d2f_cartesian_impedance_torque(&g, nullptr, e, de, q, q, q, tau), D2F_ERR_NULL);
+  EXPECT_EQ(tau[0], 7.0);
+}
+
 TEST(Control, Watchdog) {
   d2f_watchdog w;
   EXPECT_EQ(d2f_watchdog_init(&w, 0.0), D2F_ERR_INVALID);
@@ -407,6 +486,9 @@ TEST(Control, TheTickAllocatesNothing) {
     g.torque_limit[j] = 80;
     g.velocity_limit[j] = 2;
   }
+  d2f_cartesian_impedance cg = cartesian_gains(7);
+  double J[42], e[6] = {0.01, -0.02, 0.0, 0.05, 0.0, -0.02}, de[6] = {0}, tau_c[7];
+  for (int i = 0; i < 42; ++i) J[i] = std::sin(0.37 * i);
   d2f_watchdog w;
   d2f_watchdog_init(&w, 0.01);
   double q[7] = {0}, qd[7] = {0}, q_d[7], qd_d[7], qdd_d[7], tau[7], sink = 0.0;
@@ -419,7 +501,8 @@ TEST(Control, TheTickAllocatesNothing) {
     if (d2f_watchdog_check(&w, t) != D2F_OK) break;
     d2f_trajectory_sample(d2f_slot_active(s), t, q_d, qd_d, qdd_d);
     d2f_impedance_torque(&g, q, qd, q_d, qd_d, tau);
-    sink += tau[0];
+    d2f_cartesian_impedance_torque(&cg, J, e, de, q, qd, q_d, tau_c);
+    sink += tau[0] + tau_c[0];
     d2f_trajectory_sample(d2f_slot_active(s), std::nan(""), q_d, qd_d, qdd_d);  // error path too
     d2f_trajectory_check_start(d2f_slot_active(s), q, 0.1, nullptr);
   }

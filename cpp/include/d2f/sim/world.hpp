@@ -163,6 +163,14 @@ class World {
   /// @param q (N) [rad or m], clamped into the joint limits; @param qd (N) feed-forward velocity.
   /// @throws std::invalid_argument on a bad size or NaN, or without a robot.
   void set_robot_targets(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd);
+  /// Torque control of the arm (a compliant controller's command): the joint motors let go and `tau`
+  /// (N) [N·m] is applied every following `step`, clamped to the URDF efforts, on top of gravity
+  /// compensation of every robot link (as a Franka's torque interface: the command excludes gravity).
+  /// Held until `set_robot_targets`, `set_robot_q` or a trajectory returns the arm to its motors.
+  /// @throws std::invalid_argument on a bad size or NaN, or without a robot.
+  void set_robot_torques(const Eigen::Ref<const Eigen::VectorXd>& tau);
+  /// Whether the arm is under torque control (`set_robot_torques`) rather than its position motors.
+  bool robot_torque_control() const;
   /// Follows a timed joint trajectory with Bullet joint motors limited by the URDF efforts: the
   /// trajectory's q(τ) and q̇(τ) are the motors' position and velocity targets each step, τ = 0 now,
   /// until its last time plus `options.settle_time`. The sampler is the planner's

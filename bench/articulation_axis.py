@@ -1,0 +1,88 @@
+"""Benchmark of the joint model fitted to the 3D object flow (issue 28, "axis accuracy"): per dream of an
+articulated task (the offline `sim` dreamer, non-oracle perception), the fitted axis direction error
+[deg], the axis line's distance from the true one near the part [m] (revolute) and the final opening's
+error [deg or m], against the scene's true joint, which only this benchmark reads: the moved link's
+pose at q = 0 and q = 0.05 gives its screw axis (the world's own kinematics, no scene parsing). Prints
+the machine, per-dream lines and the medians. Not a test: nothing is asserted.
+
+    OMP_NUM_THREADS=1 .venv/bin/python bench/articulation_axis.py --task open_oven --seeds 1000 1019
+
+θ(t) (the per-frame opening) is not compared here: the dream's per-frame joint values are not in its
+provenance; the final opening is."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import describe  # noqa: E402
+
+
+def true_joint(task: str, seed: int):
+    """(kind, unit axis, a point on it, base frame) of the task's joint in its scene at ``seed``."""
+    import d2f.sim
+    from d2f.tasks.specs import task_spec
+
+    spec = task_spec(task)
+    world = d2f.sim.World.from_scene(spec.scene, seed)
+    to_base = np.linalg.inv(np.asarray(world.robot_base_pose))
+    q0 = np.asarray(world.joint_positions(spec.object), dtype=np.float64)
+    names = list(world.joint_names(spec.object))
+    k = names.index(spec.joint) if spec.joint in names else 0
+    T0 = to_base @ np.asarray(world.link_pose(spec.object, spec.joint))
+    q1 = q0.copy()
+    q1[k] += 0.05
+    world.set_joint_positions(spec.object, q1)
+    T1 = to_base @ np.asarray(world.link_pose(spec.object, spec.joint))
+    dT = T1 @ np.linalg.inv(T0)
+    R, t = dT[:3, :3], dT[:3, 3]
+    ang = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    if ang < 1e-6:  # a slide
+        return "prismatic", t / np.linalg.norm(t), T0[:3, 3]
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2 * np.sin(ang))
+    p = np.linalg.lstsq(np.eye(3) - R, t, rcond=None)[0]  # a point the motion leaves fixed
+    return "revolute", w, p
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--task", default="open_oven", choices=["open_oven", "open_drawer", "open_cabinet"])
+    ap.add_argument("--seeds", type=int, nargs=2, default=[1000, 1019], metavar=("FIRST", "LAST"))
+    a = ap.parse_args()
+    from d2f.tasks.run import RunOptions, run_task
+
+    print(describe())
+    rows = []
+    for seed in range(a.seeds[0], a.seeds[1] + 1):
+        t = time.perf_counter()
+        s = run_task(a.task, seed, None, RunOptions(write_artifacts=False, rollout_fps=0))
+        art = (s.get("provenance") or {}).get("articulation") or {}
+        kind, axis, point = true_joint(a.task, seed)
+        if "axis" not in art:
+            print(f"{seed}: no joint model ({art.get('status')}, {art.get('why_not')})")
+            continue
+        ax, org = np.asarray(art["axis"]), np.asarray(art["origin"])
+        err_dir = float(np.degrees(np.arccos(min(1.0, abs(ax @ axis)))))
+        row = {"seed": seed, "kind": art.get("kind"), "dir_deg": err_dir}
+        if kind == "revolute" and art.get("kind") == "revolute":
+            row["line_m"] = float(np.linalg.norm(np.cross(axis, org - point)))  # the true line's distance at the fit's point
+        final = art.get("final_deg", art.get("final_m"))
+        row["final"] = final
+        row["s"] = time.perf_counter() - t
+        rows.append(row)
+        print(f"{seed}: {row['kind']}, direction {err_dir:.2f} deg" + (f", line {1000 * row['line_m']:.1f} mm" if "line_m" in row else "")
+              + f", final {final} (truth: the dream's target), {row['s']:.1f} s", flush=True)
+    if rows:
+        med = lambda k: float(np.median([r[k] for r in rows if k in r]))  # noqa: E731
+        print(f"median over {len(rows)} dreams: direction {med('dir_deg'):.2f} deg"
+              + (f", line {1000 * med('line_m'):.1f} mm" if any("line_m" in r for r in rows) else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
