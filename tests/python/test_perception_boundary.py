@@ -93,13 +93,15 @@ def test_every_task_on_the_displaced_base_scene(task):
     assert np.linalg.norm(np.asarray(world.robot_base_pose)[:3, 3]) > 0.3
     options = RunOptions(rollout_fps=0, scene=str(scene))
     if task == "open_oven":
-        # the robot opening the oven past 60 degrees is issue 16's known gap (README, "Open Oven, before
-        # and after the door"): the frames are what this tests — the handle found, held, and the door
-        # pulled open. One run, asserting what has margin: 57.6 degrees here against the 25 asked
-        with enforce():
-            s = run_task(task, 3, None, options)
-        assert s["executed"], s["reason"]
-        assert s["metric"] >= 25.0, s["reason"]
+        # the frames are what this tests — the handle found, held, and the door pulled open — on two of
+        # three development seeds (a grasp that holds can turn on the solver's last digits): measured
+        # 77.3°, 0° (the grasp lost at the start) and 59.5° on seeds 1000-1002, against the 25 asked
+        runs = []
+        for seed in (1000, 1001, 1002):
+            with enforce():
+                runs.append(run_task(task, seed, None, options))
+        opened = [s for s in runs if s["executed"] and s["metric"] >= 25.0]
+        assert len(opened) >= 2, [(s["seed"], s["stage"], s["metric"], s["reason"]) for s in runs]
         return
     # success 2 of 3 on seeds 1000-1002, not one seed's (whether a grasp holds to the end can turn on the
     # solver's last digits): on the displaced scenes Bread in Bowl and Open Drawer measured 9/10 each

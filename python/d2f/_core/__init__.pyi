@@ -8,7 +8,7 @@ import os
 import typing
 from . import sim
 from . import rl
-__all__: list[str] = ['Algorithm', 'ControllerTrajectory', 'CostTerms', 'Error', 'GraspCandidate', 'GraspOptions', 'GraspView', 'IkOptions', 'IkResult', 'IkStatus', 'Initialisation', 'JointPlan', 'JointPlanOptions', 'JointPlanStatus', 'JointTrajectory', 'ManipulabilityKind', 'PlaneFit', 'PoseSpline', 'ResampleOptions', 'RigidGraspObjective', 'RigidGraspOptions', 'RigidGraspResult', 'RigidGraspStatus', 'RobotModel', 'crop_box', 'estimate_normals', 'fit_plane', 'grasp_candidates', 'knn', 'make_joint_plan', 'optimize_rigid_grasp', 'pose_distance', 'remove_outliers', 'resample_poses', 'rl', 'sim', 'voxel_downsample']
+__all__: list[str] = ['Algorithm', 'CartesianImpedance', 'ControllerTrajectory', 'CostTerms', 'Error', 'GraspCandidate', 'GraspOptions', 'GraspView', 'IkOptions', 'IkResult', 'IkStatus', 'Initialisation', 'JointPlan', 'JointPlanOptions', 'JointPlanStatus', 'JointTrajectory', 'ManipulabilityKind', 'PlaneFit', 'PoseSpline', 'ResampleOptions', 'RigidGraspObjective', 'RigidGraspOptions', 'RigidGraspResult', 'RigidGraspStatus', 'RobotModel', 'crop_box', 'estimate_normals', 'fit_plane', 'grasp_candidates', 'knn', 'make_joint_plan', 'optimize_rigid_grasp', 'pose_distance', 'remove_outliers', 'resample_poses', 'rl', 'sim', 'voxel_downsample']
 class Error(RuntimeError):
     pass
 class IkStatus:
@@ -872,6 +872,22 @@ class ControllerTrajectory:
         ...
     @property
     def duration(self) -> float:
+        ...
+class CartesianImpedance:
+    """
+    Gains of the C controller's Cartesian impedance law (d2f/control.h, d2f_cartesian_impedance): K and D diagonal in a task frame, a force and a moment limit, a null-space posture term, joint torque limits.
+    """
+    def __init__(self, frame: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"], stiffness: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], damping: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], force_limit: typing.SupportsFloat | typing.SupportsIndex, moment_limit: typing.SupportsFloat | typing.SupportsIndex, nullspace_stiffness: typing.SupportsFloat | typing.SupportsIndex, nullspace_damping: typing.SupportsFloat | typing.SupportsIndex, torque_limit: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    def torque(self, jacobian: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, n]", "flags.c_contiguous"], pose_error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], twist_error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], qd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], q_null: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], bool]:
+        """
+        (tau, clamped) through d2f_cartesian_impedance_torque.
+        """
+    @property
+    def dof(self) -> int:
+        ...
+    @property
+    def force_limit(self) -> float:
         ...
 class PlaneFit:
     """

@@ -339,6 +339,10 @@ class World:
         """
         Set the arm's joint-motor targets (q (N) clamped into the limits, qd (N) or zeros), held by step().
         """
+    def set_robot_torques(self, tau: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]) -> None:
+        """
+        Torque control of the arm: (N) joint torques [N m] on top of gravity compensation, held by every following step until set_robot_targets returns the arm to its motors.
+        """
     def set_visible(self, object: str, visible: bool) -> None:
         """
         Show or hide an object in rendered images only: a label or a prefix ('robot' hides the robot).
@@ -383,6 +387,11 @@ class World:
     def robot_qd(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         """
         (N) arm joint velocities
+        """
+    @property
+    def robot_torque_control(self) -> bool:
+        """
+        Whether the arm is under torque control (set_robot_torques).
         """
     @property
     def scene_name(self) -> str:

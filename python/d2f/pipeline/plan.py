@@ -206,7 +206,7 @@ def model_flow(articulation, flow_points: np.ndarray, *, step_deg: float = 2.0, 
 
 
 def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan: dict, *, want: int = 3,
-                tilts=(), clearance=None, approach_ok=None, **options) -> list[GraspChoice]:
+                tilts=(), tilt_ok=None, clearance=None, approach_ok=None, **options) -> list[GraspChoice]:
     """The grasps to try, best first: for each grasp in ``grasps.order`` (a `d2f.pipeline.grasp.GraspSet`)
     and each IK seed (``q_start``, it with the shoulder turned to the first grasp, and three wrist and
     elbow postures from each) the candidate and its flip whose pre-grasp and grasp have IK solutions,
@@ -219,7 +219,8 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
     equals), then the others by cost; empty when no grasp in the order is reachable. Used by ``d2f run``
     (`d2f.tasks.run`, which tries them in turn with the fingers' feel) and ``d2f plan``
     (`d2f.pipeline.run.plan_from_grasps`, which takes the first). ``clearance``: a callable (plan →
-    the arm's least clearance [m], e.g. `d2f.pipeline.clearance.RobotClearance` above the table): a plan under 5 mm does not
+    the arm's least clearance [m], e.g. `d2f.pipeline.clearance.RobotClearance` above the table)
+    ``tilt_ok``: a callable (grasp pose, tilt) → whether that variant applies to that grasp: a plan under 5 mm does not
     work (cost + 100). ``approach_ok``: a callable (TCP pose → bool) that a candidate must pass (e.g.
     approaching from the camera's side, not from inside the part)."""
     from d2f.pipeline.grasp import flipped
@@ -236,7 +237,8 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
         pose = np.asarray(grasps.poses[gi], dtype=np.float64)
         done = False
         for seed_q in seeds:
-            for cand in [pose, flipped(pose)] + [v for Tm in tilts for v in (pose @ Tm, flipped(pose @ Tm))]:
+            variants = [Tm for Tm in tilts if tilt_ok is None or tilt_ok(pose, Tm)]
+            for cand in [pose, flipped(pose)] + [v for Tm in variants for v in (pose @ Tm, flipped(pose @ Tm))]:
                 if approach_ok is not None and not approach_ok(cand):
                     continue
                 pre = cand.copy()

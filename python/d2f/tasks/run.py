@@ -326,8 +326,14 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                 rc = RobotClearance(robot, d2f_robot_path())
                 extra = {"clearance": lambda plan: rc.height_above(plan.waypoints, n, off),
                          "approach_ok": lambda G: float(G[:3, 2] @ (G[:3, 3] - cam)) >= -0.2 * float(np.linalg.norm(G[:3, 3] - cam))}
+            rolls = grasp_rolls()
+            if revolute:
+                # a roll turns the grasp about its TCP x: the fingers stay on the bar only where that x
+                # runs along the bar, i.e. the hinge (within 20°)
+                hinge = np.asarray(flow.articulation.axis)
+                extra["tilt_ok"] = lambda P, Tm: not any(Tm is R for R in rolls) or abs(float(P[:3, 0] @ hinge)) >= np.cos(np.radians(20.0))
             options = _choose_approach(driver, robot, grasps, points, visible, opts, jp, kw,
-                                       tilts=(grasp_tilts() + grasp_rolls()) if revolute else (), **extra)
+                                       tilts=(grasp_tilts() + rolls) if revolute else (), **extra)
             attempts, flips = [], []
             for choice in options:  # `d2f.pipeline.plan.GraspChoice`s
                 G, pre, q_pre, gi = choice.pose, choice.pre, choice.q_pre, choice.index
@@ -397,6 +403,22 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                 pull = pull_about_joint(driver, art, float(art.q_final),
                                         posture=lambda f: traj.sample(np.array([f * float(traj.times[-1])]))[0][0],
                                         until_stopped=art.kind == "prismatic")
+                if pull.status == "slipped" and pull.progress < 0.1 * float(art.q_final):
+                    # the handle slid out of the compliant hand at once (a pinch near its edge: measured on
+                    # a drawer, lost in 0.17 s): grasp it again as before and follow the rigid plan, which
+                    # holds such a pinch (the summary's execution.pull says so)
+                    pull.notes.append("slipped at the start: grasped again, the rigid plan followed instead")
+                    world.gripper_open(min(0.08, width), 0.4)
+                    try:
+                        driver.line(driver.tcp(), pre, np.asarray(world.robot_q), steps=6, duration=0.8)
+                        driver.line(pre, G, q_pre, steps=6, duration=1.0)
+                    except IkFailure as e:
+                        raise _Failure("execute", f"the handle slipped at the start of the pull and could not be grasped again ({e})") from None
+                    world.gripper_close(opts.grip_force, 0.6)
+                    driver.step(24)
+                    q_now = np.asarray(world.robot_q)
+                    p_again, _ = plan_longest(robot, q_now, points, visible, opts.steps, jp, **kw)
+                    driver.follow((p_again if p_again.success else p).trajectory, settle=0.25)
             else:
                 driver.follow(p.trajectory, settle=0.25)
             tcp_end = driver.tcp()
@@ -418,7 +440,11 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             if closed_on_nothing:
                 S.execution["lost_grasp"] = True
             if pull is not None and art.kind == "revolute":
-                S.execution["finish"] = _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width, scene_info, opts)
+                try:
+                    S.execution["finish"] = _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width,
+                                                            scene_info, opts)
+                except (IkFailure, ValueError) as e:  # a finishing move is an addition: its failure is its own
+                    S.execution["finish"] = {"status": f"the finishing move failed: {e}"}
     except _Failure as f:
         S.fail(f.stage, f.reason)
     except IkFailure as e:
@@ -620,13 +646,13 @@ def _grasps(obs, flow, mask, spec: TaskSpec, opts: RunOptions, oracle_masks, see
 
 
 def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, jp: dict, kw: dict, tilts=(),
-                     clearance=None, approach_ok=None):
+                     clearance=None, approach_ok=None, tilt_ok=None):
     """Up to three grasps whose flow-following plan from the grasp works (kinematically, before
     moving), from the arm where it is (`d2f.pipeline.plan.grasp_plans`, as ``d2f plan`` chooses):
     its `d2f.pipeline.plan.GraspChoice` list, the one to try first first. ``tilts``: grasp variants
     (`d2f.pipeline.plan.grasp_tilts`) for a door's arc."""
     choices = grasp_plans(robot, grasps, points, visible, np.asarray(driver.world.robot_q), opts.steps, jp,
-                          tilts=tilts, clearance=clearance, approach_ok=approach_ok, **kw)
+                          tilts=tilts, tilt_ok=tilt_ok, clearance=clearance, approach_ok=approach_ok, **kw)
     if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
     return choices
@@ -676,7 +702,7 @@ def _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width: 
     """After a compliant pull of a revolute part: re-observe with the task camera (RGB-D only, the robot
     in view), estimate the part's opening from the depth (`d2f.flow.articulation.opening_from_depth`,
     about the axis the pull refitted from the hand's path), and while it is short of the dream's final
-    opening by more than 3 deg (at most ``tries`` times): grasp the handle again where it now is (where
+    opening by more than 3° (at most ``tries`` times): grasp the handle again where it now is (where
     the hand let it go, ``held_at``, moved by the joint if the part was seen elsewhere since) and pull on (`d2f.tasks.compliant.plan_regrasp`), or push the part on with the closed fingers on its
     inner face (`d2f.tasks.compliant.plan_push`) — whichever the arm can follow farther — then observe
     again. Returns what was seen and done."""
@@ -710,9 +736,10 @@ def _finish_opening(driver, robot, world, obs, flow, art, pull, held_at, width: 
     rc = RobotClearance(robot, d2f_robot_path()) if "plane_normal" in scene_info else None
     n, off = scene_info.get("plane_normal"), float(scene_info.get("plane_offset", 0.0))
     def fused(q_obs, q_hand):
-        # the hand's measured progress about the refitted axis (proprioception, while the grasp held)
-        # is the finer estimate; the observation decides where they disagree (the part moved after
-        # the release) or the hand's value is unknown
+        # the hand's measured progress about the refitted axis (proprioception, while the grasp held) is
+        # the finer estimate (the observation's ran 2-4° low on development seeds); the observation
+        # decides where they disagree by more than 10° (the part moved after the release) or the hand's
+        # value is unknown
         if q_obs is None:
             return q_hand
         if q_hand is not None and abs(q_obs - q_hand) <= np.radians(10.0):
