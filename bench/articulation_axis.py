@@ -66,7 +66,8 @@ def main() -> int:
         if "axis" not in art:
             print(f"{seed}: no joint model ({art.get('status')}, {art.get('why_not')})")
             continue
-        ax, org = np.asarray(art["axis"]), np.asarray(art["origin"])
+        ax, org = np.asarray(art["axis"], dtype=np.float64), np.asarray(art["origin"], dtype=np.float64)
+        ax = ax / np.linalg.norm(ax)  # rounded to 4 decimals in the summary
         err_dir = float(np.degrees(np.arccos(min(1.0, abs(ax @ axis)))))
         row = {"seed": seed, "kind": art.get("kind"), "dir_deg": err_dir}
         if kind == "revolute" and art.get("kind") == "revolute":
