@@ -396,28 +396,13 @@ def plan_push(robot, articulation, opening: float, goal: float, part_points0: np
                 start[:3, :3], start[:3, 3] = R, c - gap * t
                 pre = start.copy()
                 pre[:3, 3] -= 0.08 * t
-                for sd in seeds:
-                    r_pre = robot.ik(pre, sd)
-                    if not r_pre.success:
-                        continue
-                    r_s = robot.ik(start, np.asarray(r_pre.q))
-                    if not r_s.success or np.abs(np.asarray(r_s.q) - np.asarray(r_pre.q)).max() > 0.6:
-                        continue
-                    qs, q, reached = [np.asarray(r_s.q)], np.asarray(r_s.q), opening
-                    for th in thetas:
-                        r_t = robot.ik(joint.motion(th + gap / radius) @ start, q)
-                        if not r_t.success or np.abs(np.asarray(r_t.q) - q).max() > 0.5:
-                            break
-                        if clearance is not None and clearance(np.asarray(r_t.q)[None]) < 0.005:
-                            break
-                        q = np.asarray(r_t.q)
-                        qs.append(q)
-                        reached = opening + th
+                for q_pre, q_s in _ik_approaches(robot, pre, start, seeds):
+                    reached = opening + _arc_reach(robot, joint, start, q_s, thetas, clearance, offset=gap / radius)
                     if reached - opening < np.radians(min_gain_deg):
                         continue
-                    if clearance is not None and clearance(np.stack(qs[:1])) < 0.005:
+                    if clearance is not None and clearance(q_s[None]) < 0.005:
                         continue
-                    cand = PushStart(start, pre, np.asarray(r_s.q), np.asarray(r_pre.q), radius, gap, float(reached))
+                    cand = PushStart(start, pre, q_s, q_pre, radius, gap, float(reached))
                     if best is None or cand.to > best.to + 1e-9:
                         best = cand
                     if reached >= goal - 1e-6:
@@ -430,6 +415,19 @@ def _seeds(q_seed) -> list[np.ndarray]:
     return [q] + [q + np.asarray(d) for d in ((0, 0, 0, 0.4, 0, -0.8, 0), (0, 0.3, 0, 0.3, 0, 0.3, 0),
                                               (0, 0, 0.6, 0, -0.6, -0.5, 0), (0, 0, -0.6, 0, 0.6, -0.5, 0),
                                               (0, 0, 0, 0, 0, 0, 2.5), (0, 0, 0, 0, 0, 0, -2.5))]
+
+
+def _ik_approaches(robot, pre: np.ndarray, pose: np.ndarray, seeds):
+    """Per IK seed whose pre-pose and pose both have solutions, the pose's from the pre-pose's with no
+    joint moving more than 0.6 rad between them: (q_pre, q_pose)."""
+    for sd in seeds:
+        r_pre = robot.ik(pre, sd)
+        if not r_pre.success:
+            continue
+        q_pre = np.asarray(r_pre.q)
+        r = robot.ik(pose, q_pre)
+        if r.success and np.abs(np.asarray(r.q) - q_pre).max() <= 0.6:
+            yield q_pre, np.asarray(r.q)
 
 
 def _arc_reach(robot, joint: "_Joint", start: np.ndarray, q_start: np.ndarray, thetas, clearance, offset: float = 0.0):
@@ -467,23 +465,17 @@ def plan_regrasp(robot, articulation, opening: float, goal: float, grasp_pose: n
             a = sign * back * opening
             R = np.eye(4)
             R[1, 1], R[1, 2], R[2, 1], R[2, 2] = np.cos(a), -np.sin(a), np.sin(a), np.cos(a)
+            if back == 0.0 and sign < 0:
+                continue  # no turn: one sign is enough
             for F in (np.eye(4), flip):
                 cand = G @ R @ F
-                if back == 0.0 and sign < 0:
-                    continue
                 pre = cand.copy()
                 pre[:3, 3] -= 0.10 * cand[:3, 2]
-                for sd in _seeds(q_seed):
-                    r_pre = robot.ik(pre, sd)
-                    if not r_pre.success:
-                        continue
-                    r_g = robot.ik(cand, np.asarray(r_pre.q))
-                    if not r_g.success or np.abs(np.asarray(r_g.q) - np.asarray(r_pre.q)).max() > 0.6:
-                        continue
-                    reached = _arc_reach(robot, joint, cand, np.asarray(r_g.q), thetas, clearance)
+                for q_pre, q_g in _ik_approaches(robot, pre, cand, _seeds(q_seed)):
+                    reached = _arc_reach(robot, joint, cand, q_g, thetas, clearance)
                     if reached < np.radians(min_gain_deg):
                         continue
-                    c = PushStart(cand, pre, np.asarray(r_g.q), np.asarray(r_pre.q), 0.0, 0.0, float(opening + reached))
+                    c = PushStart(cand, pre, q_g, q_pre, 0.0, 0.0, float(opening + reached))
                     if best is None or c.to > best.to + 1e-9:
                         best = c
                     if c.to >= goal - 1e-6:

@@ -838,63 +838,41 @@ def _retreat(driver, robot, world, articulation=None) -> tuple[int, str | None]:
     from d2f.tasks.execute import IkFailure
 
     back = driver.tcp()
-    done = []
-    offsets = [-0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06]), -0.06 * back[:3, 2], np.array([0.0, 0.0, 0.06])]
+    up = np.array([0.0, 0.0, 0.06])
+
+    def step(offset) -> bool:
+        # a straight TCP line by `offset` from where the hand is; False (not moved) when the IK cannot
+        away = driver.tcp()
+        away[:3, 3] += offset
+        try:
+            driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
+            return True
+        except IkFailure:
+            return False
+
     if articulation is not None:
+        # about a joint: on along the part's motion, then out along the approach (straight, else with
+        # the hand free to turn); up only once out — the fingers still around a handle would lift it
+        # back (measured: a 66.7° oven door dragged to 47.3° by the two lifts after a failed back-out)
         p = back[:3, 3]
         if articulation.kind == "revolute":
             on = np.cross(articulation.axis, p - articulation.origin)
         else:
             on = np.asarray(articulation.axis, dtype=np.float64)
-        offsets.insert(0, 0.02 * on / max(float(np.linalg.norm(on)), 1e-9))
-    if articulation is not None:
-        # about a joint: on along the part's motion, then out along the approach (straight, else with
-        # the hand free to turn); up only once out — the fingers still around a handle would lift it
-        # back (measured: a 66.7° oven door dragged to 47.3° by the two lifts after a failed back-out)
-        out_steps = []
-        for offset in offsets[:1]:
-            away = driver.tcp()
-            away[:3, 3] += offset
-            try:
-                driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
-                out_steps.append(True)
-            except IkFailure:
-                out_steps.append(False)
+        out_steps = [step(0.02 * on / max(float(np.linalg.norm(on)), 1e-9))]
         approach = -driver.tcp()[:3, 2]
-        away = driver.tcp()
-        away[:3, 3] += 0.06 * approach
-        try:
-            driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
-            free = True
-        except IkFailure:
-            free = driver.back_out(approach) >= 0.04
+        free = step(0.06 * approach) or driver.back_out(approach) >= 0.04
         out_steps.append(free)
         if not free:
             return int(sum(out_steps)), "left where it let go (no way out that cannot drag the part back)"
-        for _ in range(2):
-            away = driver.tcp()
-            away[:3, 3] += [0.0, 0.0, 0.06]
-            try:
-                driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
-                out_steps.append(True)
-            except IkFailure:
-                out_steps.append(False)
+        out_steps += [step(up) for _ in range(2)]
         return int(sum(out_steps)), None
-    for offset in offsets:
-        away = driver.tcp()
-        away[:3, 3] += offset
-        try:
-            driver.line(driver.tcp(), away, np.asarray(world.robot_q), steps=6, duration=0.5)
-            done.append(True)
-        except IkFailure:
-            done.append(False)
+    done = [step(offset) for offset in (-0.06 * back[:3, 2], up, -0.06 * back[:3, 2], up)]
     if any(done):
         return int(sum(done)), None
     backed = driver.back_out(-back[:3, 2])
     if backed > 0.0:
         return 0, f"backed out {100 * backed:.1f} cm along the approach, the hand free to turn"
-    if articulation is not None:
-        return 0, "left where it let go (no way out that cannot drag the part back)"
     # no way out along the approach even with the hand free to turn: lift the arm back with the
     # shoulder (a last resort: it drags what the open hand still touches — at a 68° oven door, with
     # the elbow at its limit, this closed the door to 37° before the position-only back-out existed)
