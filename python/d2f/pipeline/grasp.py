@@ -169,9 +169,9 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
     the paper's fallback: the grasp nearest the movable points (visible at frame 0); candidates within
     ``radius`` of that distance tie. Among them (ours), for an articulated part the grasps whose
     fingers close along the direction the part starts to move (``closings`` (G, 3), within 45°: they
-    hold it by its shape, not by friction) come first, then those farthest along that direction (to
-    1 cm: its leading side, where handles are), then where the flow moves the most (farthest from its
-    hinge); for a rigid object, grasps whose
+    hold it by its shape, not by friction) come first among those within 2 cm of the farthest along that
+    direction (its leading feature, where handles are), then those farthest along it (to 1 cm), then
+    where the flow moves the most (farthest from its hinge); for a rigid object, grasps whose
     approach (``approaches`` (G, 3), the TCP z axes) is within 30° of straight down first, then those
     nearest the object's centre across (to 1 cm), nearest its mid-height (to 5 mm), best antipodal ``scores``
     (centre and height from ``object_points``, the observed object, when given).
@@ -222,7 +222,12 @@ def rank_grasps(centers: np.ndarray, flow, *, articulated: bool, scores=None, ap
         for i in tied:
             near = np.isfinite(reach) & vis0 & (np.linalg.norm(flow.points[0] - g[i], axis=1) <= 0.03)
             key.append(-float(np.nanmedian(reach[near])) if near.any() else 0.0)
-        tied = tied[np.lexsort((np.asarray(key), lead[tied], along[tied]))]
+        # the leading feature first (within 2 cm of the farthest forward: a handle standing off a
+        # door, not the panel's edge behind it, which a side-hinged door's frame may hide), and on it
+        # the fingers closing along the pull
+        ahead = g[tied] @ d_hat
+        behind = (ahead < ahead.max() - 0.02).astype(float)
+        tied = tied[np.lexsort((np.asarray(key), lead[tied], along[tied], behind))]
     else:
         # a rigid object: "typically fine to grasp at any stable position". Vertical grasps first (the
         # paper adds its top-down virtual camera for them: on a table they hold against gravity), then

@@ -146,6 +146,32 @@ class GraspChoice:
         return self.plan is not None and self.cost < 1.0
 
 
+LINE_JUMP_RAD = 0.6  # a joint moving more than this between two IK solutions along a TCP line: a flip
+
+
+def tcp_line_ik(robot, pose_from, pose_to, q_seed, steps: int = 8, q_from=None) -> np.ndarray:
+    """Joint configurations along a straight TCP line from ``pose_from`` to ``pose_to`` (the
+    orientation of ``pose_to`` throughout), each IK seeded by the previous one (``q_seed`` first):
+    (steps, 7), starting with ``q_from`` (default ``q_seed``). Raises ValueError naming the problem
+    when a point has no IK solution or a joint jumps more than `LINE_JUMP_RAD` between neighbours
+    (a configuration flip: the arm would swing through the scene, not move along the line)."""
+    q = np.asarray(q_seed, dtype=np.float64)
+    qs = [np.asarray(q if q_from is None else q_from, dtype=np.float64)]
+    a, b = np.asarray(pose_from, dtype=np.float64), np.asarray(pose_to, dtype=np.float64)
+    for s in np.linspace(0.0, 1.0, int(steps))[1:]:
+        T = b.copy()
+        T[:3, 3] = (1 - s) * a[:3, 3] + s * b[:3, 3]
+        r = robot.ik(T, q)
+        if not r.success:
+            raise ValueError(f"no IK solution for the TCP at {np.round(T[:3, 3], 3).tolist()}")
+        q = np.asarray(r.q)
+        qs.append(q)
+    qs = np.stack(qs)
+    if np.abs(np.diff(qs, axis=0)).max() > LINE_JUMP_RAD:
+        raise ValueError("the IK solutions along a straight TCP line jump (a configuration flip)")
+    return qs
+
+
 # IK seeds besides the start and the start with the shoulder turned to the grasp: the wrist and elbow
 # elsewhere in their range (the 7th degree of freedom decides how far the wrist can turn with the part)
 _SEED_MOVES = ((0, 0, 0, 0.4, 0, -0.8, 0), (0, 0, 0.6, 0, -0.6, -0.5, 0), (0, 0, -0.6, 0, 0.6, -0.5, 0))
@@ -209,7 +235,8 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
                 tilts=(), tilt_ok=None, clearance=None, approach_ok=None, **options) -> list[GraspChoice]:
     """The grasps to try, best first: for each grasp in ``grasps.order`` (a `d2f.pipeline.grasp.GraspSet`)
     and each IK seed (``q_start``, it with the shoulder turned to the first grasp, and three wrist and
-    elbow postures from each) the candidate and its flip whose pre-grasp and grasp have IK solutions,
+    elbow postures from each) the candidate and its flip whose pre-grasp has an IK solution and whose
+    straight way in from it (`tcp_line_ik`, 6 points, as the executor moves it) neither fails nor flips,
     and the `plan_longest` plan of the flow (``points``/``visible``, robot base frame) from the grasp;
     per grasp the cheapest (`grasp_plan_cost`, then the nearer pre-grasp), stopping at one that follows
     the whole flow within 1 cm; no further grasps once ``want`` of them work. ``tilts``: further
@@ -246,10 +273,11 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
                 r_pre = robot.ik(pre, seed_q)
                 if not r_pre.success:
                     continue
-                r_g = robot.ik(cand, np.asarray(r_pre.q))
-                if not r_g.success:
+                try:  # the way in, as the executor moves it: a straight line that does not flip the arm
+                    q_g = tcp_line_ik(robot, pre, cand, np.asarray(r_pre.q), steps=6)[-1]
+                except ValueError:
                     continue
-                q_pre, q_g = np.asarray(r_pre.q), np.asarray(r_g.q)
+                q_pre = np.asarray(r_pre.q)
                 try:
                     trial, _ = plan_longest(robot, q_g, points, visible, steps, joint_plan, **options)
                     plan_cost, done = grasp_plan_cost(trial, len(points))  # the whole flow followed first

@@ -65,16 +65,16 @@ class Driver:
         return np.asarray(r.q)
 
     def line(self, pose_from, pose_to, q_seed, steps: int = 8, duration: float = 1.0) -> np.ndarray:
-        """A straight TCP line (orientation of ``pose_to``) by IK; returns the last configuration."""
-        qs, q = [np.asarray(self.world.robot_q)], np.asarray(q_seed)
-        for s in np.linspace(0.0, 1.0, steps)[1:]:
-            T = np.array(pose_to, dtype=np.float64)
-            T[:3, 3] = (1 - s) * np.asarray(pose_from)[:3, 3] + s * np.asarray(pose_to)[:3, 3]
-            q = self.ik(T, q)
-            qs.append(q)
-        qs = np.stack(qs)
-        if np.abs(np.diff(qs, axis=0)).max() > 0.6:
-            raise IkFailure("the IK solutions along a straight TCP line jump (a configuration flip)")
+        """A straight TCP line (orientation of ``pose_to``) by IK (`d2f.pipeline.plan.tcp_line_ik`, from
+        the measured configuration); returns the last configuration. IkFailure (before moving) when a
+        point has no IK solution or the solutions flip."""
+        from d2f.pipeline.plan import tcp_line_ik
+
+        try:
+            qs = tcp_line_ik(self.robot, pose_from, pose_to, q_seed, steps, q_from=np.asarray(self.world.robot_q))
+        except ValueError as e:
+            raise IkFailure(str(e)) from None
+        q = qs[-1]
         self.follow(_core.JointTrajectory(np.linspace(0.0, duration, len(qs)), qs))
         return q
 

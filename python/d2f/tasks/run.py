@@ -101,6 +101,8 @@ def _tracker_name(name: str | None) -> str:
 
 GRASP_CLEARANCE = 0.008  # [m] each side: d2f::cloud::GraspOptions::clearance, in the candidates' widths
 PINCH_SHARE = 0.6  # a grasp closing to under this share of the object's width there has pinched an edge
+APPROACH_BLOCKED_M = 0.025  # [m] the TCP this far short of the grasp along its approach: the hand was stopped
+# (the Franka's finger pads are about 2 cm long: a hand pressed onto the top of a bar closes on it still)
 
 
 class _Failure(Exception):
@@ -346,6 +348,14 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                 except IkFailure as e:  # this grasp's way in flips the arm (checked before it moves): the next
                     flips.append({"index": int(gi), "approach": str(e)})
                     continue
+                short = float((G[:3, 3] - driver.tcp()[:3, 3]) @ G[:3, 2])  # along the approach
+                if short > APPROACH_BLOCKED_M and spec.kind != "cloth":
+                    # the hand stopped short of the grasp (the joint encoders say so): the fingers met
+                    # something the view did not show (a handle's post behind its bar). Closing there and
+                    # lifting would drag the part: back out open, the next grasp
+                    attempts.append({"index": int(gi), "blocked_m": round(short, 4)})
+                    driver.line(driver.tcp(), pre, np.asarray(world.robot_q), steps=6, duration=0.8)
+                    continue
                 g = world.gripper_close(opts.grip_force, 0.6)
                 driver.step(24)
                 felt = float(world.gripper_width)
@@ -357,10 +367,15 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             else:
                 if not attempts:
                     raise IkFailure(flips[-1]["approach"])
-                last = attempts[-1]
-                raise _Failure("grasp", f"the fingers closed on nothing or on an edge in {len(attempts)} grasp(s) "
+                closed = [a for a in attempts if "closed_width_m" in a]
+                if not closed:
+                    raise _Failure("grasp", f"the hand was stopped short of the grasp in {len(attempts)} grasp(s) "
+                                            f"(by {1000 * max(a['blocked_m'] for a in attempts):.0f} mm at most)")
+                last = closed[-1]
+                raise _Failure("grasp", f"the fingers closed on nothing or on an edge in {len(closed)} grasp(s) "
                                         f"(width {1000 * last['closed_width_m']:.1f} mm, the object "
-                                        f"{1000 * last['contact_m']:.1f} mm across)")
+                                        f"{1000 * last['contact_m']:.1f} mm across)"
+                                        + (f", stopped short of {len(attempts) - len(closed)}" if len(closed) < len(attempts) else ""))
             if gi != grasps.chosen:
                 S.grasp.update(index=gi, note="a later grasp in the order: the first had no working plan or did not hold")
             S.grasp.update(pose=G.round(5).tolist(), width_m=round(width, 4), view=grasps.views[gi], attempts=attempts)
