@@ -104,6 +104,107 @@ void bind_control(py::module_& m) {
           },
           py::arg("jacobian"), py::arg("pose_error"), py::arg("twist_error"), py::arg("q"), py::arg("qd"), py::arg("q_null"),
           "(tau, clamped) through d2f_cartesian_impedance_torque.");
+
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  using Mat4R = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+  auto traj = py::reinterpret_borrow<py::class_<ControllerTrajectory>>(m.attr("ControllerTrajectory"));
+  traj.def_static(
+          "from_arrays",
+          [](const Eigen::VectorXd& times, const Eigen::Ref<const RowMajor>& positions, const Eigen::VectorXd& lower,
+             const Eigen::VectorXd& upper) {
+            const auto n = static_cast<std::size_t>(positions.cols());
+            if (positions.rows() != times.size() || lower.size() != positions.cols() || upper.size() != positions.cols())
+              throw std::invalid_argument("expected times (K), positions (K, N), lower and upper (N)");
+            const RowMajor q = positions;
+            d2f_error err{};
+            d2f_trajectory* t = d2f_trajectory_from_arrays(static_cast<std::size_t>(times.size()), n, times.data(), q.data(),
+                                                           lower.data(), upper.data(), &err);
+            if (t == nullptr) throw std::invalid_argument(err.message);
+            return ControllerTrajectory{std::unique_ptr<d2f_trajectory, TrajectoryDeleter>(t)};
+          },
+          py::arg("times"), py::arg("positions"), py::arg("lower"), py::arg("upper"),
+          "Through d2f_trajectory_from_arrays (±inf limits: none).")
+      .def(
+          "with_pull",
+          [](const ControllerTrajectory& c, const std::string& kind, const Eigen::Vector3d& axis, const Eigen::Vector3d& origin,
+             const Mat4R& grasp, double q_start, double q_goal, double lead, const d2f_cartesian_impedance& gains) {
+            d2f_pull p{};
+            if (kind == "revolute") {
+              p.kind = D2F_JOINT_REVOLUTE;
+            } else if (kind == "prismatic") {
+              p.kind = D2F_JOINT_PRISMATIC;
+            } else {
+              throw std::invalid_argument("pull kind must be 'revolute' or 'prismatic', got '" + kind + "'");
+            }
+            for (int i = 0; i < 3; ++i) {
+              p.axis[i] = axis[i];
+              p.origin[i] = origin[i];
+            }
+            for (int i = 0; i < 16; ++i) p.grasp[i] = grasp.data()[i];
+            p.q_start = q_start;
+            p.q_goal = q_goal;
+            p.lead = lead;
+            p.gains = gains;
+            d2f_error err{};
+            d2f_trajectory* t = d2f_trajectory_with_pull(c.handle.get(), &p, &err);
+            if (t == nullptr) throw std::invalid_argument(err.message);
+            return ControllerTrajectory{std::unique_ptr<d2f_trajectory, TrajectoryDeleter>(t)};
+          },
+          py::arg("kind"), py::arg("axis"), py::arg("origin"), py::arg("grasp"), py::arg("q_start"), py::arg("q_goal"),
+          py::arg("lead"), py::arg("gains"), "A copy carrying a d2f_pull (d2f_trajectory_with_pull; gains.frame is unused).")
+      .def(
+          "save",
+          [](const ControllerTrajectory& c, const std::filesystem::path& path) {
+            d2f_error err{};
+            if (d2f_trajectory_save(c.handle.get(), path.string().c_str(), &err) != D2F_OK) throw std::invalid_argument(err.message);
+          },
+          py::arg("path"), "Through d2f_trajectory_save (atomic; version 2 when it carries a pull).")
+      .def_property_readonly(
+          "pull",
+          [](const ControllerTrajectory& c) -> py::object {
+            d2f_pull p{};
+            if (d2f_trajectory_pull(c.handle.get(), &p) != D2F_OK) return py::none();
+            py::dict d;
+            d["kind"] = p.kind == D2F_JOINT_REVOLUTE ? "revolute" : "prismatic";
+            d["axis"] = Eigen::Vector3d(p.axis[0], p.axis[1], p.axis[2]);
+            d["origin"] = Eigen::Vector3d(p.origin[0], p.origin[1], p.origin[2]);
+            d["grasp"] = Mat4R(Eigen::Map<const Mat4R>(p.grasp));
+            d["q_start"] = p.q_start;
+            d["q_goal"] = p.q_goal;
+            d["lead"] = p.lead;
+            d["stiffness"] = Eigen::Matrix<double, 6, 1>(Eigen::Map<const Eigen::Matrix<double, 6, 1>>(p.gains.stiffness));
+            d["damping"] = Eigen::Matrix<double, 6, 1>(Eigen::Map<const Eigen::Matrix<double, 6, 1>>(p.gains.damping));
+            d["force_limit"] = p.gains.force_limit;
+            d["moment_limit"] = p.gains.moment_limit;
+            d["nullspace_stiffness"] = p.gains.nullspace_stiffness;
+            d["nullspace_damping"] = p.gains.nullspace_damping;
+            d["torque_limit"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(p.gains.torque_limit, static_cast<Eigen::Index>(p.gains.dof)));
+            return std::move(d);
+          },
+          "The d2f_pull the file carries, as a dict (None: a version-1 file, no pull).")
+      .def(
+          "pull_reference",
+          [](const ControllerTrajectory& c, double opening) {
+            d2f_pull p{};
+            if (d2f_trajectory_pull(c.handle.get(), &p) != D2F_OK) throw std::invalid_argument("this trajectory carries no pull");
+            Mat4R T;
+            Eigen::Matrix<double, 3, 3, Eigen::RowMajor> F;
+            const d2f_status s = d2f_pull_reference(&p, opening, T.data(), F.data());
+            if (s < 0) throw std::invalid_argument(std::string("pull reference failed: ") + d2f_status_name(s));
+            return py::make_tuple(T, F, s == D2F_CLAMPED);
+          },
+          py::arg("opening"), "(TCP pose (4, 4), task frame (3, 3), clamped) through d2f_pull_reference.")
+      .def(
+          "pull_opening",
+          [](const ControllerTrajectory& c, const Eigen::Vector3d& tcp_position) {
+            d2f_pull p{};
+            if (d2f_trajectory_pull(c.handle.get(), &p) != D2F_OK) throw std::invalid_argument("this trajectory carries no pull");
+            double q = 0.0;
+            const d2f_status s = d2f_pull_opening(&p, tcp_position.data(), &q);
+            if (s < 0) throw std::invalid_argument(std::string("pull opening failed: ") + d2f_status_name(s));
+            return q;
+          },
+          py::arg("tcp_position"), "The part's opening measured from the TCP position, through d2f_pull_opening.");
 }
 
 }  // namespace d2f::bindings

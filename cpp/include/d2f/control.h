@@ -11,7 +11,8 @@
  * untouched) or NULL with a message in `err` (when `err` is not NULL).
  *
  * Real-time safety: d2f_trajectory_sample, d2f_trajectory_duration, d2f_trajectory_dof,
- * d2f_impedance_torque, d2f_cartesian_impedance_*, d2f_watchdog_*, d2f_slot_update and d2f_slot_active never allocate, lock
+ * d2f_impedance_torque, d2f_cartesian_impedance_*, d2f_pull_check/reference/opening, d2f_trajectory_has_pull,
+ * d2f_trajectory_pull, d2f_watchdog_*, d2f_slot_update and d2f_slot_active never allocate, lock
  * or throw. Loading, building, saving, freeing and d2f_slot_publish/collect do — call them outside the
  * tick.
  */
@@ -62,8 +63,9 @@ const char* d2f_status_name(d2f_status status);
 /** An immutable timed joint trajectory with position limits. */
 typedef struct d2f_trajectory d2f_trajectory;
 
-/** Loads a trajectory file (format: see d2f_trajectory_save). Rejects a missing, truncated or corrupt
- *  file with a message. Returns NULL on failure. */
+/** Loads a trajectory file (format: see d2f_trajectory_save; versions 1 and 2). Rejects a missing,
+ *  truncated or corrupt file, and a pull whose gains or geometry d2f_pull_check refuses, with a
+ *  message. Returns NULL on failure. */
 d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err);
 
 /** Builds a trajectory through `count` waypoints at the given `times` (strictly increasing) with
@@ -81,8 +83,11 @@ d2f_trajectory* d2f_trajectory_from_waypoints(size_t count, size_t dof, const do
                                               const double* lower, const double* upper, d2f_error* err);
 
 /** Writes `traj` to `path` atomically (temporary file, then rename). The file, little-endian:
- *  "D2FTRAJ\0", u32 version = 1, u32 dof, u64 count, f64 times[count], f64 positions[count*dof],
- *  f64 lower[dof], f64 upper[dof], u32 CRC-32 (IEEE, zlib's) of all bytes before it. */
+ *  "D2FTRAJ\0", u32 version, u32 dof, u64 count, f64 times[count], f64 positions[count*dof],
+ *  f64 lower[dof], f64 upper[dof], then (version 2 only: a trajectory carrying a d2f_pull) u32 kind,
+ *  f64 axis[3], origin[3], grasp[16], q_start, q_goal, lead, stiffness[6], damping[6], force_limit,
+ *  moment_limit, nullspace_stiffness, nullspace_damping, torque_limit[dof]; last a u32 CRC-32 (IEEE,
+ *  zlib's) of all bytes before it. Version 1 (no pull) is what earlier releases wrote and read. */
 d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f_error* err);
 
 /** Samples position, velocity and acceleration at time t [s] into arrays of dof doubles (any output
@@ -170,6 +175,63 @@ d2f_status d2f_cartesian_impedance_check(const d2f_cartesian_impedance* gains, d
 d2f_status d2f_cartesian_impedance_torque(const d2f_cartesian_impedance* gains, const double* jacobian,
                                           const double* pose_error, const double* twist_error, const double* q,
                                           const double* qd, const double* q_null, double* tau_out);
+
+/* ---- a compliant pull about a joint (a door's hinge, a drawer's slide) ----------------------------- */
+
+/** The joint a pull moves the part about. */
+typedef enum d2f_joint_kind { D2F_JOINT_REVOLUTE = 1, D2F_JOINT_PRISMATIC = 2 } d2f_joint_kind;
+
+/** Largest travel |q_goal − q_start| of a pull: a revolute joint [rad], a prismatic one [m]. */
+#define D2F_MAX_PULL_TRAVEL_RAD 6.283185307179586
+#define D2F_MAX_PULL_TRAVEL_M 2.0
+/** Largest lead of the reference over the measured opening: [rad], [m]. */
+#define D2F_MAX_PULL_LEAD_RAD 0.5
+#define D2F_MAX_PULL_LEAD_M 0.1
+
+/** What a controller needs to open a door or a drawer the way d2f's Bullet arm does (d2f.tasks.compliant,
+ *  the Jain & Kemp door opener): the joint estimated from the 3D object flow, the hand's grasp on the
+ *  part, the opening to reach, and the Cartesian impedance to pull with. Each tick: measure the opening
+ *  from the TCP (d2f_pull_opening), command the reference a little ahead of it (at most `lead`, towards
+ *  `q_goal`) with d2f_pull_reference, and turn the pose error into torques with
+ *  d2f_cartesian_impedance_torque, `gains.frame` set to the reference's frame. The plan's joint
+ *  trajectory is the posture (q_null) along the way. Stiffness and damping are in the arc's frame:
+ *  [along the motion, across it, along the joint axis] for force, the same axes for moment. */
+typedef struct d2f_pull {
+  int kind;           /**< d2f_joint_kind */
+  double axis[3];     /**< the joint's direction (base frame), unit within 1e-6; opening is positive about / along it */
+  double origin[3];   /**< a point on a revolute joint's axis [m] (finite; unused by a prismatic one) */
+  double grasp[16];   /**< the TCP pose (base frame, row-major rigid transform) holding the part at q_start */
+  double q_start;     /**< the part's opening when grasped [rad or m] */
+  double q_goal;      /**< the opening to reach (the dream's final opening) [rad or m] */
+  double lead;        /**< how far the reference runs ahead of the measured opening, in (0, D2F_MAX_PULL_LEAD_*] */
+  d2f_cartesian_impedance gains; /**< gains.dof is the trajectory's; gains.frame is ignored (set per tick) */
+} d2f_pull;
+
+/** Checks a pull: D2F_OK, or D2F_ERR_INVALID / D2F_ERR_SIZE with a one-line reason in `why` (a gain or
+ *  limit out of range as d2f_cartesian_impedance_check, an unknown kind, an axis not of unit length, a
+ *  grasp that is not a rigid transform, a travel or lead out of range, a value not finite). */
+d2f_status d2f_pull_check(const d2f_pull* pull, d2f_error* why);
+
+/** The TCP reference at the part's opening `opening` [rad or m]: the grasp moved about the joint by
+ *  opening − q_start (pose_out, 16 doubles row-major), and the task frame there (frame_out, 9 doubles
+ *  row-major, columns [along the motion, across it, the axis]; NULL to skip). The opening is clamped to
+ *  [q_start, q_goal] (then D2F_CLAMPED). Errors as d2f_pull_check, D2F_ERR_NULL, D2F_ERR_NOT_FINITE.
+ *  Never allocates, locks or throws. */
+d2f_status d2f_pull_reference(const d2f_pull* pull, double opening, double* pose_out, double* frame_out);
+
+/** The part's opening [rad or m] measured from the TCP position (3 doubles, base frame): q_start plus
+ *  the TCP's progress from the grasp about (or along) the joint. Never allocates, locks or throws. */
+d2f_status d2f_pull_opening(const d2f_pull* pull, const double* tcp_position, double* opening_out);
+
+/** A copy of `traj` that carries `pull` (its gains.dof must be the trajectory's dof; checked with
+ *  d2f_pull_check). Saved as version 2 of the trajectory file. Returns NULL on failure. */
+d2f_trajectory* d2f_trajectory_with_pull(const d2f_trajectory* traj, const d2f_pull* pull, d2f_error* err);
+
+/** 1 when the trajectory carries a pull, 0 when not (or NULL). */
+int d2f_trajectory_has_pull(const d2f_trajectory* traj);
+
+/** Copies the trajectory's pull into `out`: D2F_OK, D2F_ERR_NULL, or D2F_ERR_INVALID when it has none. */
+d2f_status d2f_trajectory_pull(const d2f_trajectory* traj, d2f_pull* out);
 
 /* ---- stale-command watchdog ----------------------------------------------------------------------- */
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <array>
@@ -23,12 +24,16 @@
 struct d2f_trajectory {
   d2f::spline::JointTrajectory spline;
   std::vector<double> lower, upper;  // dof each; ±inf for none
+  bool has_pull = false;             // version 2 of the file: a compliant pull about a joint
+  d2f_pull pull{};
 };
 
 namespace {
 
 constexpr char kMagic[8] = {'D', '2', 'F', 'T', 'R', 'A', 'J', '\0'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 1;      // a joint trajectory
+constexpr std::uint32_t kVersionPull = 2;  // and a pull (d2f_pull)
+constexpr std::size_t kPullDoubles = 3 + 3 + 16 + 3 + 6 + 6 + 4;  // + torque_limit[dof]
 constexpr std::size_t kHeader = 8 + 4 + 4 + 8;
 
 // CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib.crc32.
@@ -213,8 +218,8 @@ d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err) {
   std::memcpy(&version, bytes.data() + 8, 4);
   std::memcpy(&dof32, bytes.data() + 12, 4);
   std::memcpy(&count, bytes.data() + 16, 8);
-  if (version != kVersion) {
-    set_error(err, D2F_ERR_FORMAT, where + " has version " + std::to_string(version) + ", expected 1");
+  if (version != kVersion && version != kVersionPull) {
+    set_error(err, D2F_ERR_FORMAT, where + " has version " + std::to_string(version) + ", expected 1 or 2");
     return nullptr;
   }
   if (dof32 == 0 || dof32 > D2F_MAX_DOF || count == 0 || count > (1u << 24)) {
@@ -224,7 +229,8 @@ d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err) {
   }
   const std::size_t dof = dof32;
   const std::size_t doubles = count + count * dof + 2 * dof;
-  const std::size_t expected = kHeader + 8 * doubles + 4;
+  const std::size_t pull_bytes = version == kVersionPull ? 4 + 8 * (kPullDoubles + dof) : 0;
+  const std::size_t expected = kHeader + 8 * doubles + pull_bytes + 4;
   if (bytes.size() != expected) {
     set_error(err, D2F_ERR_FORMAT, where + " is truncated or has trailing bytes: " + std::to_string(bytes.size()) +
                                        " bytes, expected " + std::to_string(expected));
@@ -242,7 +248,43 @@ d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err) {
   const double* positions = times + count;
   const double* lower = positions + count * dof;
   const double* upper = lower + dof;
-  return d2f_trajectory_from_arrays(count, dof, times, positions, lower, upper, err);
+  d2f_trajectory* traj = d2f_trajectory_from_arrays(count, dof, times, positions, lower, upper, err);
+  if (traj == nullptr || version != kVersionPull) return traj;
+  d2f_pull pull{};
+  std::uint32_t kind;
+  const unsigned char* at = bytes.data() + kHeader + 8 * doubles;
+  std::memcpy(&kind, at, 4);
+  std::vector<double> v(kPullDoubles + dof);
+  std::memcpy(v.data(), at + 4, 8 * v.size());
+  pull.kind = static_cast<int>(kind);
+  const double* x = v.data();
+  auto take = [&x](double* dst, std::size_t n) {
+    std::memcpy(dst, x, 8 * n);
+    x += n;
+  };
+  take(pull.axis, 3);
+  take(pull.origin, 3);
+  take(pull.grasp, 16);
+  take(&pull.q_start, 1);
+  take(&pull.q_goal, 1);
+  take(&pull.lead, 1);
+  take(pull.gains.stiffness, 6);
+  take(pull.gains.damping, 6);
+  take(&pull.gains.force_limit, 1);
+  take(&pull.gains.moment_limit, 1);
+  take(&pull.gains.nullspace_stiffness, 1);
+  take(&pull.gains.nullspace_damping, 1);
+  take(pull.gains.torque_limit, dof);
+  pull.gains.dof = dof;
+  d2f_error why{};
+  if (d2f_pull_check(&pull, &why) != D2F_OK) {
+    set_error(err, D2F_ERR_FORMAT, where + ": its pull is refused: " + why.message);
+    d2f_trajectory_free(traj);
+    return nullptr;
+  }
+  traj->has_pull = true;
+  traj->pull = pull;
+  return traj;
 }
 
 d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f_error* err) {
@@ -254,7 +296,7 @@ d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f
   const std::uint64_t count = static_cast<std::uint64_t>(traj->spline.waypoints());
   std::vector<unsigned char> bytes(kHeader);
   std::memcpy(bytes.data(), kMagic, 8);
-  const std::uint32_t version = kVersion, dof32 = static_cast<std::uint32_t>(dof);
+  const std::uint32_t version = traj->has_pull ? kVersionPull : kVersion, dof32 = static_cast<std::uint32_t>(dof);
   std::memcpy(bytes.data() + 8, &version, 4);
   std::memcpy(bytes.data() + 12, &dof32, 4);
   std::memcpy(bytes.data() + 16, &count, 8);
@@ -267,6 +309,25 @@ d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f
   put(q.data(), count * dof);
   put(traj->lower.data(), dof);
   put(traj->upper.data(), dof);
+  if (traj->has_pull) {
+    const d2f_pull& p = traj->pull;
+    const std::uint32_t kind = static_cast<std::uint32_t>(p.kind);
+    const auto* k = reinterpret_cast<const unsigned char*>(&kind);
+    bytes.insert(bytes.end(), k, k + 4);
+    put(p.axis, 3);
+    put(p.origin, 3);
+    put(p.grasp, 16);
+    put(&p.q_start, 1);
+    put(&p.q_goal, 1);
+    put(&p.lead, 1);
+    put(p.gains.stiffness, 6);
+    put(p.gains.damping, 6);
+    put(&p.gains.force_limit, 1);
+    put(&p.gains.moment_limit, 1);
+    put(&p.gains.nullspace_stiffness, 1);
+    put(&p.gains.nullspace_damping, 1);
+    put(p.gains.torque_limit, dof);
+  }
   const std::uint32_t crc = crc32(bytes.data(), bytes.size());
   bytes.resize(bytes.size() + 4);
   std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
@@ -555,6 +616,175 @@ void d2f_slot_destroy(d2f_slot* slot) {
   d2f_trajectory_free(slot->retired.exchange(nullptr));
   d2f_trajectory_free(slot->active);
   delete slot;
+}
+
+}  // extern "C"
+
+// ---- a compliant pull about a joint ----------------------------------------------------------------
+
+namespace {
+
+using Mat3 = Eigen::Matrix3d;
+using Vec3 = Eigen::Vector3d;
+using Mat4R = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+
+// The part's motion by s about (along) the joint: R, t of x -> R x + t (Rodrigues).
+void joint_motion(const d2f_pull& p, double s, Mat3& R, Vec3& t) {
+  const Vec3 a = Eigen::Map<const Vec3>(p.axis).normalized();
+  if (p.kind == D2F_JOINT_PRISMATIC) {
+    R.setIdentity();
+    t = s * a;
+    return;
+  }
+  R = Eigen::AngleAxisd(s, a).toRotationMatrix();
+  const Vec3 o = Eigen::Map<const Vec3>(p.origin);
+  t = o - R * o;
+}
+
+// Columns: along the motion at x, across it (radial or sideways), along the axis (d2f.tasks.compliant's frame).
+Mat3 motion_frame(const d2f_pull& p, const Vec3& x) {
+  const Vec3 a = Eigen::Map<const Vec3>(p.axis).normalized();
+  Mat3 F;
+  if (p.kind == D2F_JOINT_REVOLUTE) {
+    Vec3 radial = x - Eigen::Map<const Vec3>(p.origin);
+    radial -= radial.dot(a) * a;
+    const double nr = radial.norm();
+    radial = nr > 1e-6 ? Vec3(radial / nr) : Vec3(a.cross(Vec3::UnitX()));
+    const Vec3 t = a.cross(radial).normalized();
+    F.col(0) = t;
+    F.col(1) = a.cross(t);
+    F.col(2) = a;
+    return F;
+  }
+  const Vec3 up = std::abs(a.z()) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
+  const Vec3 u = a.cross(up).normalized();
+  F.col(0) = a;
+  F.col(1) = u;
+  F.col(2) = a.cross(u);
+  return F;
+}
+
+}  // namespace
+
+extern "C" {
+
+d2f_status d2f_pull_check(const d2f_pull* p, d2f_error* why) {
+  if (p == nullptr) return cart_reason(why, D2F_ERR_NULL, "%s", "the pull is NULL");
+  if (p->kind != D2F_JOINT_REVOLUTE && p->kind != D2F_JOINT_PRISMATIC)
+    return cart_reason(why, D2F_ERR_INVALID, "pull kind %d is neither revolute (1) nor prismatic (2)", p->kind);
+  if (!all_finite(p->axis, 3) || !all_finite(p->origin, 3) || !all_finite(p->grasp, 16) || !std::isfinite(p->q_start) ||
+      !std::isfinite(p->q_goal) || !std::isfinite(p->lead))
+    return cart_reason(why, D2F_ERR_INVALID, "%s", "the pull's axis, origin, grasp, openings and lead must be finite");
+  const double an = Eigen::Map<const Vec3>(p->axis).norm();
+  if (std::abs(an - 1.0) > 1e-6) return cart_reason(why, D2F_ERR_INVALID, "the pull's axis has length %g, not 1", an);
+  if (Eigen::Map<const Vec3>(p->origin).norm() > D2F_MAX_POSITION)
+    return cart_reason(why, D2F_ERR_INVALID, "%s", "the pull's origin is beyond 1e6 m");
+  const Eigen::Map<const Mat4R> G(p->grasp);
+  const Mat3 R = G.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || !(R.determinant() > 0.0) ||
+      G.row(3).cwiseAbs().head<3>().maxCoeff() != 0.0 || G(3, 3) != 1.0 || G.col(3).head<3>().norm() > D2F_MAX_POSITION)
+    return cart_reason(why, D2F_ERR_INVALID, "%s", "the pull's grasp is not a rigid transform (rotation, translation, last row 0 0 0 1)");
+  const bool rev = p->kind == D2F_JOINT_REVOLUTE;
+  const double travel = std::abs(p->q_goal - p->q_start), max_travel = rev ? D2F_MAX_PULL_TRAVEL_RAD : D2F_MAX_PULL_TRAVEL_M;
+  if (travel > max_travel || std::abs(p->q_start) > D2F_MAX_POSITION)
+    return cart_reason(why, D2F_ERR_INVALID, "the pull's travel %g %s is beyond %g", travel, rev ? "rad" : "m", max_travel);
+  const double max_lead = rev ? D2F_MAX_PULL_LEAD_RAD : D2F_MAX_PULL_LEAD_M;
+  if (!(p->lead > 0.0) || p->lead > max_lead)
+    return cart_reason(why, D2F_ERR_INVALID, "the pull's lead %g %s is outside (0, %g]", p->lead, rev ? "rad" : "m", max_lead);
+  d2f_cartesian_impedance g = p->gains;
+  const double eye[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::memcpy(g.frame, eye, sizeof eye);
+  d2f_error inner{};
+  const d2f_status s = d2f_cartesian_impedance_check(&g, &inner);
+  if (s != D2F_OK) return cart_reason(why, s, "the pull's gains: %.200s", inner.message);
+  return D2F_OK;
+}
+
+d2f_status d2f_pull_reference(const d2f_pull* p, double opening, double* pose_out, double* frame_out) {
+  if (p == nullptr || pose_out == nullptr) return D2F_ERR_NULL;
+  const d2f_status valid = d2f_pull_check(p, nullptr);
+  if (valid != D2F_OK) return valid;
+  if (!std::isfinite(opening)) return D2F_ERR_NOT_FINITE;
+  const double lo = std::min(p->q_start, p->q_goal), hi = std::max(p->q_start, p->q_goal);
+  const double q = std::clamp(opening, lo, hi);
+  Mat3 R;
+  Vec3 t;
+  joint_motion(*p, q - p->q_start, R, t);
+  const Eigen::Map<const Mat4R> G(p->grasp);
+  Mat4R T = Mat4R::Identity();
+  T.topLeftCorner<3, 3>() = R * G.topLeftCorner<3, 3>();
+  T.topRightCorner<3, 1>() = R * G.topRightCorner<3, 1>() + t;
+  if (!T.allFinite()) return D2F_ERR_NOT_FINITE;
+  Eigen::Map<Mat4R> pose(pose_out);
+  pose = T;
+  if (frame_out != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> frame(frame_out);
+    frame = motion_frame(*p, T.topRightCorner<3, 1>());
+  }
+  return q == opening ? D2F_OK : D2F_CLAMPED;
+}
+
+d2f_status d2f_pull_opening(const d2f_pull* p, const double* tcp_position, double* opening_out) {
+  if (p == nullptr || tcp_position == nullptr || opening_out == nullptr) return D2F_ERR_NULL;
+  const d2f_status valid = d2f_pull_check(p, nullptr);
+  if (valid != D2F_OK) return valid;
+  if (!all_finite(tcp_position, 3)) return D2F_ERR_NOT_FINITE;
+  const Vec3 a = Eigen::Map<const Vec3>(p->axis).normalized();
+  const Vec3 x0(p->grasp[3], p->grasp[7], p->grasp[11]), x = Eigen::Map<const Vec3>(tcp_position);
+  double progress;
+  if (p->kind == D2F_JOINT_PRISMATIC) {
+    progress = (x - x0).dot(a);
+  } else {
+    const Vec3 o = Eigen::Map<const Vec3>(p->origin);
+    Vec3 r0 = x0 - o, r = x - o;
+    r0 -= r0.dot(a) * a;
+    r -= r.dot(a) * a;
+    progress = std::atan2(r0.cross(r).dot(a), r0.dot(r));
+  }
+  *opening_out = p->q_start + progress;
+  return D2F_OK;
+}
+
+d2f_trajectory* d2f_trajectory_with_pull(const d2f_trajectory* traj, const d2f_pull* pull, d2f_error* err) {
+  if (traj == nullptr || pull == nullptr) {
+    set_error(err, D2F_ERR_NULL, "trajectory and pull must not be NULL");
+    return nullptr;
+  }
+  d2f_error why{};
+  if (d2f_pull_check(pull, &why) != D2F_OK) {
+    set_error(err, why.status, why.message);
+    return nullptr;
+  }
+  if (pull->gains.dof != static_cast<std::size_t>(traj->spline.dof())) {
+    set_error(err, D2F_ERR_SIZE, "the pull's gains are for " + std::to_string(pull->gains.dof) + " joints, the trajectory has " +
+                                     std::to_string(traj->spline.dof()));
+    return nullptr;
+  }
+  auto* t = new (std::nothrow) d2f_trajectory;
+  if (t == nullptr) {
+    set_error(err, D2F_ERR_INVALID, "out of memory");
+    return nullptr;
+  }
+  try {
+    *t = *traj;
+  } catch (...) {
+    delete t;
+    set_error(err, D2F_ERR_INVALID, "out of memory");
+    return nullptr;
+  }
+  t->has_pull = true;
+  t->pull = *pull;
+  set_error(err, D2F_OK, "");
+  return t;
+}
+
+int d2f_trajectory_has_pull(const d2f_trajectory* traj) { return traj != nullptr && traj->has_pull ? 1 : 0; }
+
+d2f_status d2f_trajectory_pull(const d2f_trajectory* traj, d2f_pull* out) {
+  if (traj == nullptr || out == nullptr) return D2F_ERR_NULL;
+  if (!traj->has_pull) return D2F_ERR_INVALID;
+  *out = traj->pull;
+  return D2F_OK;
 }
 
 }  // extern "C"

@@ -861,11 +861,32 @@ class ControllerTrajectory:
     A trajectory file as the C controller API (d2f/control.h) reads and samples it.
     """
     @staticmethod
+    def from_arrays(times: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], positions: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> ControllerTrajectory:
+        """
+        Through d2f_trajectory_from_arrays (±inf limits: none).
+        """
+    @staticmethod
     def load(path: os.PathLike | str | bytes) -> ControllerTrajectory:
         ...
+    def pull_opening(self, tcp_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        The part's opening measured from the TCP position, through d2f_pull_opening.
+        """
+    def pull_reference(self, opening: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"], bool]:
+        """
+        (TCP pose (4, 4), task frame (3, 3), clamped) through d2f_pull_reference.
+        """
     def sample(self, times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         (q, qd, qdd) at the given times, through d2f_trajectory_sample.
+        """
+    def save(self, path: os.PathLike | str | bytes) -> None:
+        """
+        Through d2f_trajectory_save (atomic; version 2 when it carries a pull).
+        """
+    def with_pull(self, kind: str, axis: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], origin: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], grasp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 4]"], q_start: typing.SupportsFloat | typing.SupportsIndex, q_goal: typing.SupportsFloat | typing.SupportsIndex, lead: typing.SupportsFloat | typing.SupportsIndex, gains: CartesianImpedance) -> ControllerTrajectory:
+        """
+        A copy carrying a d2f_pull (d2f_trajectory_with_pull; gains.frame is unused).
         """
     @property
     def dof(self) -> int:
@@ -873,6 +894,11 @@ class ControllerTrajectory:
     @property
     def duration(self) -> float:
         ...
+    @property
+    def pull(self) -> typing.Any:
+        """
+        The d2f_pull the file carries, as a dict (None: a version-1 file, no pull).
+        """
 class CartesianImpedance:
     """
     Gains of the C controller's Cartesian impedance law (d2f/control.h, d2f_cartesian_impedance): K and D diagonal in a task frame, a force and a moment limit, a null-space posture term, joint torque limits.

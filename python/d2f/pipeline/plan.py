@@ -207,6 +207,17 @@ def grasp_rolls(degrees=(90.0, -90.0)) -> list[np.ndarray]:
     return out
 
 
+MODEL_MIN_CONFIDENCE = 0.3  # a joint model below this confidence is not followed (the raw flow is)
+
+
+def trusted_joint(articulation):
+    """The flow's joint model when a plan may follow it (revolute or prismatic, confidence at least
+    `MODEL_MIN_CONFIDENCE`), else None."""
+    if articulation is None or articulation.kind not in ("revolute", "prismatic") or articulation.confidence < MODEL_MIN_CONFIDENCE:
+        return None
+    return articulation
+
+
 def model_flow(articulation, flow_points: np.ndarray, *, step_deg: float = 2.0, step_m: float = 0.01,
                max_frames: int = 60):
     """The part's motion under its joint model (`d2f.flow.articulation.Articulation`, revolute or

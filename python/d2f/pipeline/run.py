@@ -56,10 +56,15 @@ class GraspPlan:
     q_pre: np.ndarray
     q_grasp: np.ndarray
     window: tuple[int, int]
+    pull: dict | None = None
 
     def info(self) -> dict:
-        return {"grasp_index": int(self.index), "q_pregrasp": np.round(self.q_pre, 6).tolist(),
-                "q_grasp": np.round(self.q_grasp, 6).tolist(), "flow_window": [int(self.window[0]), int(self.window[1])]}
+        out = {"grasp_index": int(self.index), "q_pregrasp": np.round(self.q_pre, 6).tolist(),
+               "q_grasp": np.round(self.q_grasp, 6).tolist(), "flow_window": [int(self.window[0]), int(self.window[1])]}
+        if self.pull is not None:
+            out["pull"] = {"kind": self.pull["kind"], "q_goal": round(float(self.pull["q_goal"]), 5),
+                           "axis": np.round(self.pull["axis"], 5).tolist(), "origin": np.round(self.pull["origin"], 5).tolist()}
+        return out
 
 
 def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float = 0.3, max_evaluations: int | None = None):
@@ -68,7 +73,9 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     of the flow; else the best attempt), its pre-grasp and grasp solved from ``q0`` and a few IK seeds
     around it. Returns a `GraspPlan` whose plan starts at ``q0`` (the approach prepended), or None when
     no grasp in the order is reachable or the planner refused the flow for each."""
-    from d2f.pipeline.plan import grasp_plans, grasp_window, hand_contact_frame, rigid_inliers, seen_prefix, with_approach
+    from d2f.pipeline.plan import (grasp_plans, grasp_window, hand_contact_frame, rigid_inliers, seen_prefix, trusted_joint,
+                                   with_approach)
+    from d2f.plan.compliance import controller_pull
 
     t_hand = grasps.info.get("timestep")
     if t_hand is None:
@@ -82,7 +89,11 @@ def plan_from_grasps(robot, flow, grasps, q0, *, steps: int = 48, speed: float =
     best = next((c for c in grasp_plans(robot, grasps, points, visible, q0, steps, jp, **kw) if c.plan is not None), None)
     if best is None:
         return None
-    gp = GraspPlan(best.plan, best.index, best.q_pre, best.q_grasp, (int(t0), int(t1)))
+    # an articulated part with a trusted joint model: the compliant pull about it that a controller makes
+    # from the grasp to the dream's final opening (the plan's motion its posture), for the controller file
+    joint = trusted_joint(getattr(flow, "articulation", None))
+    pull = None if joint is None else controller_pull(joint, best.pose, robot.dof)
+    gp = GraspPlan(best.plan, best.index, best.q_pre, best.q_grasp, (int(t0), int(t1)), pull)
     # the plan starts where the arm is, never with a jump (issue 14)
     gp.plan = with_approach(robot, gp.plan, q0, via=(gp.q_pre,), speed=speed)
     return gp
@@ -144,7 +155,7 @@ def plan_from_files(*, flow, grasps, out, controller=None, robot: str = "franka_
     gp.plan.metadata.update(gp.info())
     gp.plan.save(out)
     if gp.plan.success and controller:
-        gp.plan.save_controller(controller, lower=model.lower, upper=model.upper)
+        gp.plan.save_controller(controller, lower=model.lower, upper=model.upper, pull=gp.pull)
     return gp
 
 
@@ -262,7 +273,7 @@ def run_files(*, rgb, depth, camera, video, instruction: str = "", point=None, b
             S.artifacts["plan_plot"] = str(out / "plan.png")
             if not p.success:
                 raise _Short("plan", f"planning failed ({p.status}): {p.message}")
-            p.save_controller(stage_dir / "plan.d2ftraj", lower=rm.lower, upper=rm.upper)
+            p.save_controller(stage_dir / "plan.d2ftraj", lower=rm.lower, upper=rm.upper, pull=gp.pull)
             S.artifacts["controller"] = str(out / "plan.d2ftraj")
         except _Short as e:
             S.fail(e.stage, e.reason)

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-import struct
 import io
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -107,20 +105,26 @@ class Plan:
 
     # --- files ---------------------------------------------------------------------------------
 
-    def save_controller(self, path: str | os.PathLike, lower=None, upper=None) -> Path:
-        """Writes the trajectory file a controller loads with ``d2f_trajectory_load`` (d2f/control.h):
-        little-endian "D2FTRAJ\\0", u32 version 1, u32 dof, u64 count, f64 times, f64 positions
-        (waypoint-major), f64 lower, f64 upper, u32 CRC-32 (zlib) of the bytes before it. ``lower`` /
-        ``upper`` are the position limits the controller clamps to (default: none). Atomic."""
+    def save_controller(self, path: str | os.PathLike, lower=None, upper=None, pull: dict | None = None) -> Path:
+        """Writes the trajectory file a controller loads with ``d2f_trajectory_load`` (d2f/control.h),
+        through the C library's own writer (``d2f_trajectory_save``: atomic): little-endian "D2FTRAJ\\0",
+        u32 version, u32 dof, u64 count, f64 times, f64 positions (waypoint-major), f64 lower, f64 upper,
+        u32 CRC-32 (zlib) of the bytes before it. ``lower`` / ``upper`` are the position limits the
+        controller clamps to (default: none). ``pull``: a compliant pull about a joint for the arm to
+        make after this trajectory (`d2f.plan.compliance.controller_pull`), written as version 2.
+        ValueError (nothing written) for limits of the wrong size or a pull out of range."""
         k, n = self.waypoints.shape
-        lo = np.full(n, -np.inf) if lower is None else np.asarray(lower, dtype="<f8")
-        hi = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype="<f8")
+        lo = np.full(n, -np.inf) if lower is None else np.asarray(lower, dtype=np.float64)
+        hi = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype=np.float64)
         if lo.shape != (n,) or hi.shape != (n,):
             raise ValueError(f"expected lower and upper with {n} values, got {lo.shape} and {hi.shape}")
-        body = b"".join([b"D2FTRAJ\0", struct.pack("<IIQ", 1, n, k), self.times.astype("<f8").tobytes(),
-                         np.ascontiguousarray(self.waypoints, dtype="<f8").tobytes(), lo.astype("<f8").tobytes(),
-                         hi.astype("<f8").tobytes()])
-        return write_bytes_atomic(Path(path), body + struct.pack("<I", zlib.crc32(body)))
+        traj = _core.ControllerTrajectory.from_arrays(np.asarray(self.times, dtype=np.float64),
+                                                      np.ascontiguousarray(self.waypoints, dtype=np.float64), lo, hi)
+        if pull is not None:
+            traj = traj.with_pull(**pull)
+        path = Path(path)
+        traj.save(path)
+        return path
 
     def save(self, path: str | os.PathLike) -> Path:
         """Writes ``path`` (.npz) atomically: a temporary file in the same folder, then a rename."""

@@ -23,41 +23,9 @@ import numpy as np
 
 from d2f import _core
 from d2f.geometry import axis_angle
+from d2f.plan.compliance import PullGains
 
 __all__ = ["PullGains", "PullResult", "PushStart", "fit_circle_axis", "plan_push", "plan_regrasp", "pull_about_joint"]
-
-
-@dataclass(frozen=True)
-class PullGains:
-    """The pull's impedance and its limits (SI units). Stiffness/damping triples are [along the arc,
-    across it (radial / sideways), along the joint axis]."""
-
-    stiffness: tuple = (900.0, 400.0, 400.0)       # [N/m] about a hinge
-    damping: tuple = (60.0, 40.0, 40.0)            # [N s/m]
-    # along a slide: no arc to slide onto, and a handle pinched near an edge squeezes the fingers out
-    # of it under a soft hand (measured: a drawer's grasp lost in 0.17 s at 400 N/m across)
-    slide_stiffness: tuple = (1200.0, 1500.0, 1500.0)
-    slide_damping: tuple = (80.0, 90.0, 90.0)
-    rot_stiffness: float = 40.0                    # [N m/rad]
-    rot_damping: float = 1.0                       # [N m s/rad]
-    force_limit: float = 25.0                      # [N]
-    moment_limit: float = 4.0                      # [N m]
-    nullspace_stiffness: float = 15.0              # [N m/rad] towards the plan's posture
-    nullspace_damping: float = 1.5                 # [N m s/rad]
-    limit_margin: float = 0.2                      # [rad] joints nearer their limits than this are pushed back
-    limit_stiffness: float = 40.0                  # [N m/rad] by this much per rad inside the margin
-    joint_torque_limit: float = 60.0               # [N m]
-    speed_rad: float = 0.35                        # reference speed of a revolute pull [rad/s]
-    speed_m: float = 0.06                          # of a prismatic pull [m/s]
-    lead_rad: float = 0.12                         # the reference's most lead over the measured progress
-    lead_m: float = 0.025
-    slip_width_m: float = 0.008                    # the fingers forced open by this much: a slip
-
-    def impedance(self, frame: np.ndarray, dof: int, slide: bool = False):
-        k, d = (self.slide_stiffness, self.slide_damping) if slide else (self.stiffness, self.damping)
-        return _core.CartesianImpedance(frame, [*k, *(3 * [self.rot_stiffness])], [*d, *(3 * [self.rot_damping])],
-                                        self.force_limit, self.moment_limit, self.nullspace_stiffness,
-                                        self.nullspace_damping, [self.joint_torque_limit] * dof)
 
 
 @dataclass

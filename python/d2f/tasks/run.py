@@ -28,7 +28,7 @@ import numpy as np
 
 from d2f._json import write_json_atomic
 from d2f.pipeline.clearance import RobotClearance
-from d2f.pipeline.plan import (INTERFACES, grasp_plans, grasp_rolls, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
+from d2f.pipeline.plan import (INTERFACES, MODEL_MIN_CONFIDENCE, grasp_plans, grasp_rolls, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
                               plan_longest, rigid_inliers, seen_prefix)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
@@ -671,9 +671,6 @@ def _choose_approach(driver, robot, grasps, points, visible, opts: RunOptions, j
     if not choices:
         raise _Failure("approach", "no grasp in the order is reachable (no IK solution for it or its pre-grasp)")
     return choices
-
-
-MODEL_MIN_CONFIDENCE = 0.3  # below it the joint model is not followed (the raw flow is)
 
 
 def _model_flow(flow, S, wanted: bool):

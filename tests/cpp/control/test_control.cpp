@@ -393,6 +393,162 @@ TEST(Control, CartesianGainsOutOfRangeAreRefusedWithAReason) {
   EXPECT_EQ(tau[0], 7.0);
 }
 
+// A door on a vertical hinge through (0.5, 0.2, 0): the hand holds its handle 0.3 m from the hinge,
+// fingers pointing down, and pulls it from 0 to 1.2 rad.
+d2f_pull door_pull(int dof = 7) {
+  d2f_pull p{};
+  p.kind = D2F_JOINT_REVOLUTE;
+  const double axis[3] = {0, 0, 1}, origin[3] = {0.5, 0.2, 0.0};
+  const double grasp[16] = {1, 0, 0, 0.5, 0, -1, 0, -0.1, 0, 0, -1, 0.25, 0, 0, 0, 1};
+  std::memcpy(p.axis, axis, sizeof axis);
+  std::memcpy(p.origin, origin, sizeof origin);
+  std::memcpy(p.grasp, grasp, sizeof grasp);
+  p.q_start = 0.0;
+  p.q_goal = 1.2;
+  p.lead = 0.12;
+  p.gains = cartesian_gains(dof);
+  return p;
+}
+
+TEST(Control, PullReferenceTurnsTheGraspAboutTheHingeAndItsFrameFollowsTheArc) {
+  const d2f_pull p = door_pull();
+  double T[16], F[9];
+  ASSERT_EQ(d2f_pull_reference(&p, 0.5, T, F), D2F_OK);
+  // the handle (0.5, -0.1) turned 0.5 rad about (0.5, 0.2): radius 0.3, at angle -pi/2 + 0.5
+  const double a = -M_PI / 2 + 0.5;
+  EXPECT_NEAR(T[3], 0.5 + 0.3 * std::cos(a), 1e-12);
+  EXPECT_NEAR(T[7], 0.2 + 0.3 * std::sin(a), 1e-12);
+  EXPECT_NEAR(T[11], 0.25, 1e-12);
+  EXPECT_NEAR(T[0], std::cos(0.5), 1e-12);  // the hand turned with the door
+  EXPECT_NEAR(T[4], std::sin(0.5), 1e-12);
+  // frame columns: the arc's tangent (the direction of opening), across it, the axis
+  EXPECT_NEAR(F[0], -std::sin(a), 1e-12);
+  EXPECT_NEAR(F[3], std::cos(a), 1e-12);
+  EXPECT_NEAR(F[8], 1.0, 1e-12);
+  // the measured opening of that pose is the opening it was made for
+  const double x[3] = {T[3], T[7], T[11]};
+  double q = 0.0;
+  ASSERT_EQ(d2f_pull_opening(&p, x, &q), D2F_OK);
+  EXPECT_NEAR(q, 0.5, 1e-12);
+  // past the goal: the goal's pose, D2F_CLAMPED
+  double G[16];
+  ASSERT_EQ(d2f_pull_reference(&p, 1.2, G, nullptr), D2F_OK);
+  EXPECT_EQ(d2f_pull_reference(&p, 2.0, T, nullptr), D2F_CLAMPED);
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(T[i], G[i], 1e-12) << i;
+  // a drawer: the grasp slides along the axis, the frame's first column is the axis
+  d2f_pull d = door_pull();
+  d.kind = D2F_JOINT_PRISMATIC;
+  const double ax[3] = {-1, 0, 0};
+  std::memcpy(d.axis, ax, sizeof ax);
+  d.q_goal = 0.2;
+  d.lead = 0.025;
+  ASSERT_EQ(d2f_pull_reference(&d, 0.15, T, F), D2F_OK);
+  EXPECT_NEAR(T[3], 0.35, 1e-12);
+  EXPECT_NEAR(F[0], -1.0, 1e-12);
+}
+
+TEST(Control, APullOutOfRangeIsRefusedWithAReason) {
+  d2f_error why{};
+  d2f_pull p = door_pull();
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_OK);
+  p.gains.stiffness[1] = 9000.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("stiffness[1]"), std::string::npos) << why.message;
+  p = door_pull();
+  p.gains.force_limit = 500.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("force_limit"), std::string::npos) << why.message;
+  p = door_pull();
+  p.axis[2] = 2.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("axis"), std::string::npos) << why.message;
+  p = door_pull();
+  p.grasp[15] = 2.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  p = door_pull();
+  p.lead = 0.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  EXPECT_NE(std::string(why.message).find("lead"), std::string::npos) << why.message;
+  p = door_pull();
+  p.q_goal = 10.0;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  p = door_pull();
+  p.kind = 3;
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  p = door_pull();
+  p.origin[0] = std::nan("");
+  EXPECT_EQ(d2f_pull_check(&p, &why), D2F_ERR_INVALID);
+  // the reference refuses the same and leaves its output untouched
+  double T[16] = {7};
+  EXPECT_EQ(d2f_pull_reference(&p, 0.1, T, nullptr), D2F_ERR_INVALID);
+  EXPECT_EQ(T[0], 7.0);
+  // a trajectory takes only a pull for as many joints as it has
+  const Fixture f;
+  d2f_trajectory* traj = f.make();
+  d2f_error err{};
+  const d2f_pull six = door_pull(6);
+  EXPECT_EQ(d2f_trajectory_with_pull(traj, &six, &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_SIZE);
+  d2f_trajectory_free(traj);
+}
+
+TEST(Control, APullTravelsInVersion2OfTheFileAndABadOneIsRefusedOnLoad) {
+  const Fixture f;
+  d2f_trajectory* plain = f.make();
+  const d2f_pull p = door_pull();
+  d2f_error err{};
+  d2f_trajectory* traj = d2f_trajectory_with_pull(plain, &p, &err);
+  ASSERT_NE(traj, nullptr) << err.message;
+  EXPECT_EQ(d2f_trajectory_has_pull(plain), 0);
+  EXPECT_EQ(d2f_trajectory_has_pull(traj), 1);
+  const std::string path = temp_path("pull.d2ftraj"), path1 = temp_path("plain.d2ftraj");
+  ASSERT_EQ(d2f_trajectory_save(traj, path.c_str(), &err), D2F_OK) << err.message;
+  ASSERT_EQ(d2f_trajectory_save(plain, path1.c_str(), &err), D2F_OK);
+  std::vector<char> bytes = read_file(path), bytes1 = read_file(path1);
+  std::uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  EXPECT_EQ(version, 2u);
+  std::memcpy(&version, bytes1.data() + 8, 4);
+  EXPECT_EQ(version, 1u);  // no pull: what earlier releases read
+  EXPECT_EQ(bytes.size(), bytes1.size() + 4 + 8 * (3 + 3 + 16 + 3 + 6 + 6 + 4 + 7));
+  d2f_trajectory* back = d2f_trajectory_load(path.c_str(), &err);
+  ASSERT_NE(back, nullptr) << err.message;
+  d2f_pull q{};
+  ASSERT_EQ(d2f_trajectory_pull(back, &q), D2F_OK);
+  EXPECT_EQ(q.kind, p.kind);
+  EXPECT_EQ(std::memcmp(q.grasp, p.grasp, sizeof p.grasp), 0);
+  EXPECT_EQ(q.lead, p.lead);
+  EXPECT_EQ(q.gains.force_limit, p.gains.force_limit);
+  EXPECT_EQ(std::memcmp(q.gains.torque_limit, p.gains.torque_limit, 7 * sizeof(double)), 0);
+  EXPECT_EQ(d2f_trajectory_pull(plain, &q), D2F_ERR_INVALID);
+  // a file whose force limit is out of range (its CRC made right again): refused, naming the field
+  const std::size_t head = 8 + 4 + 4 + 8, doubles = 6 + 6 * 7 + 2 * 7;
+  const std::size_t force_at = head + 8 * doubles + 4 + 8 * (3 + 3 + 16 + 3 + 6 + 6);
+  const double bad = 1000.0;
+  std::memcpy(bytes.data() + force_at, &bad, 8);
+  const std::uint32_t crc = [&] {
+    std::uint32_t c = 0xFFFFFFFFu;
+    for (std::size_t i = 0; i + 4 < bytes.size(); ++i) {
+      c ^= static_cast<unsigned char>(bytes[i]);
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xFFFFFFFFu;
+  }();
+  std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
+  write_file(path, bytes);
+  EXPECT_EQ(d2f_trajectory_load(path.c_str(), &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_FORMAT);
+  EXPECT_NE(std::string(err.message).find("force_limit"), std::string::npos) << err.message;
+  // truncated inside the pull
+  bytes.resize(bytes.size() - 20);
+  write_file(path, bytes);
+  EXPECT_EQ(d2f_trajectory_load(path.c_str(), &err), nullptr);
+  EXPECT_EQ(err.status, D2F_ERR_FORMAT);
+  d2f_trajectory_free(back);
+  d2f_trajectory_free(traj);
+  d2f_trajectory_free(plain);
+}
+
 TEST(Control, Watchdog) {
   d2f_watchdog w;
   EXPECT_EQ(d2f_watchdog_init(&w, 0.0), D2F_ERR_INVALID);
@@ -487,6 +643,8 @@ TEST(Control, TheTickAllocatesNothing) {
     g.velocity_limit[j] = 2;
   }
   d2f_cartesian_impedance cg = cartesian_gains(7);
+  const d2f_pull pull = door_pull();
+  double x[3] = {0.45, -0.08, 0.25}, opening = 0.0, T_ref[16];
   double J[42], e[6] = {0.01, -0.02, 0.0, 0.05, 0.0, -0.02}, de[6] = {0}, tau_c[7];
   for (int i = 0; i < 42; ++i) J[i] = std::sin(0.37 * i);
   d2f_watchdog w;
@@ -501,8 +659,10 @@ TEST(Control, TheTickAllocatesNothing) {
     if (d2f_watchdog_check(&w, t) != D2F_OK) break;
     d2f_trajectory_sample(d2f_slot_active(s), t, q_d, qd_d, qdd_d);
     d2f_impedance_torque(&g, q, qd, q_d, qd_d, tau);
+    d2f_pull_opening(&pull, x, &opening);
+    d2f_pull_reference(&pull, opening + pull.lead, T_ref, cg.frame);
     d2f_cartesian_impedance_torque(&cg, J, e, de, q, qd, q_d, tau_c);
-    sink += tau[0] + tau_c[0];
+    sink += tau[0] + tau_c[0] + T_ref[3];
     d2f_trajectory_sample(d2f_slot_active(s), std::nan(""), q_d, qd_d, qdd_d);  // error path too
     d2f_trajectory_check_start(d2f_slot_active(s), q, 0.1, nullptr);
   }
