@@ -7,8 +7,10 @@ the machine, per-dream lines and the medians. Not a test: nothing is asserted.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/articulation_axis.py --task open_oven --seeds 1000 1019
 
-θ(t) (the per-frame opening) is not compared here: the dream's per-frame joint values are not in its
-provenance; the final opening is."""
+θ(t), the per-frame opening of the model (``flow.npz``'s articulation, the tracks' fit and what the
+depth video shows after them), is compared with the dream's own per-frame joint value (the `sim`
+dreamer's provenance ``joint_positions``, truth the pipeline never reads): the median over the frames
+from the part's first motion on of |θ_model(t) − θ_dream(t)| per dream, and the final opening's error."""
 
 from __future__ import annotations
 
@@ -57,11 +59,19 @@ def main() -> int:
     from d2f.tasks.run import RunOptions, run_task
 
     print(describe())
+    import tempfile
+
+    from d2f.flow.objectflow import ObjectFlow
+
     rows = []
     for seed in range(a.seeds[0], a.seeds[1] + 1):
         t = time.perf_counter()
-        s = run_task(a.task, seed, None, RunOptions(write_artifacts=False, rollout_fps=0))
+        with tempfile.TemporaryDirectory() as tmp:
+            s = run_task(a.task, seed, tmp, RunOptions(write_artifacts=True, rollout_fps=0))
+            flow_file = Path(tmp) / "flow.npz"
+            model = ObjectFlow.load(flow_file).articulation if flow_file.is_file() else None
         art = (s.get("provenance") or {}).get("articulation") or {}
+        dream_q = np.asarray(((s.get("provenance") or {}).get("video") or {}).get("joint_positions") or [], dtype=np.float64)
         kind, axis, point = true_joint(a.task, seed)
         if "axis" not in art:
             print(f"{seed}: no joint model ({art.get('status')}, {art.get('why_not')})")
@@ -74,14 +84,23 @@ def main() -> int:
             row["line_m"] = float(np.linalg.norm(np.cross(axis, org - point)))  # the true line's distance at the fit's point
         final = art.get("final_deg", art.get("final_m"))
         row["final"] = final
+        unit = np.degrees(1.0) if kind == "revolute" else 100.0  # deg or cm
+        if model is not None and len(dream_q) == len(model.q):
+            moving = np.abs(dream_q - dream_q[0]) > 0.02 * abs(dream_q[-1] - dream_q[0])  # from the part's first motion
+            row["theta_err"] = float(np.median(np.abs(np.asarray(model.q) - dream_q)[moving])) * unit
+            row["final_err"] = abs(float(model.q_final) - float(dream_q[-1])) * unit
         row["s"] = time.perf_counter() - t
         rows.append(row)
         print(f"{seed}: {row['kind']}, direction {err_dir:.2f} deg" + (f", line {1000 * row['line_m']:.1f} mm" if "line_m" in row else "")
-              + f", final {final} (truth: the dream's target), {row['s']:.1f} s", flush=True)
+              + f", final {final}" + (f" (error {row['final_err']:.1f} {'deg' if kind == 'revolute' else 'cm'}), "
+                                      f"theta(t) median error {row['theta_err']:.1f}" if "theta_err" in row else "")
+              + f", {row['s']:.1f} s", flush=True)
     if rows:
         med = lambda k: float(np.median([r[k] for r in rows if k in r]))  # noqa: E731
         print(f"median over {len(rows)} dreams: direction {med('dir_deg'):.2f} deg"
-              + (f", line {1000 * med('line_m'):.1f} mm" if any("line_m" in r for r in rows) else ""))
+              + (f", line {1000 * med('line_m'):.1f} mm" if any("line_m" in r for r in rows) else "")
+              + (f", theta(t) {med('theta_err'):.2f}, final {med('final_err'):.2f} ({'deg' if rows[0]['kind'] == 'revolute' else 'cm'})"
+                 if any("theta_err" in r for r in rows) else ""))
     return 0
 
 

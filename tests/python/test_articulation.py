@@ -150,3 +150,70 @@ def test_a_part_that_turns_about_another_axis_partway_is_inconsistent():
     r = axis_consistency(W, V, art)
     assert r["consistent"] is False and r["angle_deg"] > 20.0, r
     assert "wrong axis" in r["reason"]
+
+
+def _door_depth_video(theta, a, o, camera, *, width=0.36, height=0.22, thickness=0.012, wall=1.2):
+    """Depth images (T, H, W) [m] of a thin flat door (a box ``width`` along the hinge, ``height`` up
+    from it, ``thickness`` behind its front face) turning by ``theta`` about ``a`` through ``o``, before
+    a wall ``wall`` m from the camera: by casting each pixel's ray on the door's six faces."""
+    H, W = camera.height, camera.width
+    vv, uu = np.mgrid[0:H, 0:W]
+    rays_c = camera.backproject(np.c_[uu.ravel(), vv.ravel()].astype(float), np.ones(H * W))
+    Rc, tc = camera.T_robot_cam[:3, :3], camera.T_robot_cam[:3, 3]
+    rays = rays_c @ Rc.T  # robot frame, z_cam = 1 per unit of the parameter: the parameter is the depth
+    u = np.cross(a, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    up = np.cross(u, a)  # the door's face spans a (across) and up; its outward normal is -u
+    out = []
+    for th in theta:
+        R = axis_angle(a, th)
+        ex, ey, ez = R @ a, R @ up, R @ u  # the box's axes: along the hinge, up, inward (thickness)
+        c = o + R @ (0.5 * height * up + 0.5 * thickness * u)
+        half = np.array([width / 2, height / 2, thickness / 2])
+        # slab test in the box frame
+        d = np.stack([rays @ e for e in (ex, ey, ez)], axis=1)
+        p = np.array([(tc - c) @ e for e in (ex, ey, ez)])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (-half - p) / d, (half - p) / d
+        tmin = np.nanmax(np.minimum(t1, t2), axis=1)
+        tmax = np.nanmin(np.maximum(t1, t2), axis=1)
+        hit = (tmax >= tmin) & (tmin > 0)
+        depth = np.full(H * W, wall)
+        depth[hit] = np.minimum(tmin[hit], wall)
+        out.append(depth.reshape(H, W))
+    return np.stack(out)
+
+
+def test_the_doors_plane_in_the_depth_video_gives_its_angle_past_the_tracks():
+    """Past the tracks the depth video decides the opening. With only the free edge's points tracked
+    the fitted hinge line is off, and the posed frame-0 surface searched for in the depth video ends
+    short (here 78.7° for 75°, failing the bounds below); the door's plane in the depth video needs
+    the axis's direction only: θ(t) from it (``"plane"``)."""
+    from d2f.flow.camera import Camera
+
+    T = 30
+    P, V, a, o, theta = _door(T=T, axis=(0.0, -1.0, 0.0), origin=(0.55, 0.0, 0.05), final_deg=75.0, lost_after=14,
+                              noise=0.002, seed=3)
+    eye, target = np.array([0.05, -0.5, 0.6]), np.array([0.6, 0.0, 0.12])
+    z = (target - eye) / np.linalg.norm(target - eye)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T_rc = np.eye(4)
+    T_rc[:3, :3], T_rc[:3, 3] = np.c_[x, y, z], eye
+    cam = Camera(160, 120, np.array([[140.0, 0, 80.0], [0, 140.0, 60.0], [0, 0, 1]]), T_rc)
+    depth = _door_depth_video(theta, a, o, cam)
+    # the flow's points lie on the front face (the panel of `_door`); from frame 8 on only those near the
+    # free edge stay tracked (as the oven's handle region): the rigid fits turn poorly about a line
+    # along them, and the fitted hinge line is centimetres off
+    u = np.cross(a, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    h = (P[0] - o) @ np.cross(u, a)
+    V[8:, h < 0.17] = False
+    P[~V] = np.nan
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool), depth_video=depth, camera=cam)
+    assert art.kind == "revolute"
+    assert "plane" in art.q_source, art.q_source
+    assert abs(art.q_final - theta[-1]) < np.radians(1.5), np.degrees([art.q_final, theta[-1]])
+    moving = theta > np.radians(1.0)
+    assert np.median(np.abs(art.q - theta)[moving]) < np.radians(1.5)

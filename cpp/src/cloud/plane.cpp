@@ -3,6 +3,7 @@
 #include <d2f/core/check.hpp>
 
 #include <pcl/ModelCoefficients.h>
+#include <pcl/console/print.h>
 #include <pcl/PointIndices.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -106,7 +107,14 @@ PlaneFit fit_plane(const Eigen::Ref<const Points>& points, double distance_thres
   seg.setInputCloud(cloud);
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coefficients;
-  seg.segment(inliers, coefficients);
+  {
+    // PCL reports each degenerate 3-point sample ("Sample points too similar or collinear!") on stderr;
+    // RANSAC draws another: not the caller's business. Restored after the fit.
+    const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel();
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+    seg.segment(inliers, coefficients);
+    pcl::console::setVerbosityLevel(level);
+  }
 
   PlaneFit fit;
   if (inliers.indices.size() < 3 || coefficients.values.size() != 4) return fit;  // no plane: a value

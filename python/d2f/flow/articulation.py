@@ -17,8 +17,10 @@ does the same, from the flow alone — nothing here reads a scene file or the si
 4. the joint value in the frames after the trusted ones from whatever evidence the video still
    holds: the part's few remaining points, each turned about the fitted axis (its radius and height
    along the axis must agree with frame 0), and the dream's depth video, searched over θ for the
-   turned part's frame-0 surface (its pixels must show it, not what lies behind it); the final
-   opening is the value at the last frame with evidence (a median of three votes).
+   turned part's frame-0 surface (its pixels must show it, not what lies behind it); for a flat
+   part (a door) the plane of its surface in the depth video, which needs only the axis's direction
+   and either face of the door, overrides both from where it can be followed; the final opening is the
+   value at the last frame with evidence (a median of three votes).
 
 `fit_articulation` returns an `Articulation` (a typed value, saved in ``flow.npz``'s provenance under
 ``"articulation"`` and read back by `ObjectFlow.articulation`).
@@ -62,7 +64,8 @@ class Articulation:
     - ``q`` (T,): the joint value at each frame relative to frame 0 [rad or m], NaN where unknown;
       ``q_source`` (T,): where each came from — ``"fit"`` (a trusted rigid frame), ``"points"`` (the
       part's few remaining points about the axis), ``"depth"`` (the depth video searched over q),
-      ``"interpolated"``, ``"held"`` (after the last evidence: the final value), ``""`` (unknown).
+      ``"plane"`` (a flat part's surface plane in the depth video, `_plane_track`), ``"interpolated"``,
+      ``"held"`` (after the last evidence: the final value), ``""`` (unknown).
     - ``q_final``: the dream's final joint value (at the last frame with evidence, robust to one wild value).
     - ``part`` (n,) bool: the flow points taken as the moving part; ``trusted`` (T,) bool.
     - ``residual_m``: the model's median point residual over the trusted frames; ``residual_free_m``:
@@ -120,7 +123,7 @@ class Articulation:
     @property
     def last_evidence(self) -> int:
         """The last frame whose q came from the video (fit, points or depth); -1 when none."""
-        idx = [t for t, s in enumerate(self.q_source) if s in ("fit", "points", "depth")]
+        idx = [t for t, s in enumerate(self.q_source) if s in ("fit", "points", "depth", "plane")]
         return idx[-1] if idx else -1
 
     def to_dict(self) -> dict:
@@ -380,6 +383,8 @@ def fit_articulation(points: np.ndarray, visible: np.ndarray, part: np.ndarray, 
         art.confidence = 0.0
         return art
     _extend(art, P, V, depth_video, camera, tol_m, q_range_rad)
+    if _plane_track(art, P, depth_video, camera, seed=seed):
+        _refit_line(art, P, V)
     _finish(art)
     return art
 
@@ -431,12 +436,129 @@ def _extend(art: Articulation, P, V, depth_video, camera, tol_m, q_range):
             art.q[t], art.q_source[t] = qp, "points"
 
 
+PLANE_MIN_TURN_RAD = np.radians(10.0)  # the part's plane is tracked from the first trusted frame turned this far
+PLANE_GATE_RAD = np.radians(8.0)  # a plane more than this from the predicted angle is not the part's
+PLANE_MAX_GAP = 4  # frames without the plane (the door edge-on to the camera) before the track is let go
+PLANE_MIN_SHARE = 0.5  # of the part's frame-0 points on one plane (within 6 mm): a flat part (a door)
+
+
+def _plane_track(art: Articulation, P, depth_video, camera, seed: int = 0) -> int:
+    """θ(t) of a flat revolute part (a door) from the plane of its surface in the depth video: per
+    frame, the pixels where something came in front of what frame 0 showed (the part swinging out, not
+    the background it reveals) inside the part's swept volume about the axis, their largest plane
+    (RANSAC, PCL) within `PLANE_GATE_RAD` of the angle predicted from the last ones (constant velocity,
+    the median of the last three steps; never back by more than half the gate from the last one: a
+    plane falling back is another surface), and θ the turn of its normal about the axis from frame 0's
+    plane. Up to `PLANE_MAX_GAP` frames without it are bridged (a door edge-on to the camera), the gate
+    widening with the gap. It needs the axis's direction only, not where its line is, and either face
+    of a thin door gives the same plane. Measured on the oven's dreams: the posed-surface search
+    (`_q_from_depth`) ended 2–8° short with a good line and 23° short where the fitted line was 8 cm
+    off; the plane within 0.5°. Started at the first trusted frame turned `PLANE_MIN_TURN_RAD` (before,
+    the hand is most of what moved); overrides the other sources where it holds ("plane").
+    Returns the number of frames set."""
+    from d2f import cloud
+
+    if art.kind != "revolute" or depth_video is None or camera is None:
+        return 0
+    a, o = art.axis / np.linalg.norm(art.axis), np.asarray(art.origin, dtype=np.float64)
+    p0 = P[0, art.part]
+    p0 = p0[np.isfinite(p0).all(axis=1)]
+    if len(p0) < 10:
+        return 0
+    plane0 = cloud.fit_plane(p0, 0.006, seed=seed)
+    if len(plane0.inliers) < PLANE_MIN_SHARE * len(p0):
+        return 0
+    n0 = np.asarray(plane0.normal, dtype=np.float64)
+    n0 = n0 - (n0 @ a) * a
+    if np.linalg.norm(n0) < 0.5:  # the part's plane holds the axis' normal: turning does not tilt it
+        return 0
+    n0 /= np.linalg.norm(n0)
+    r0 = p0 - o
+    h = r0 @ a
+    r_max = float(np.linalg.norm(r0 - np.outer(h, a), axis=1).max()) + 0.03
+    h_lo, h_hi = float(h.min()) - 0.02, float(h.max()) + 0.02
+    D0 = np.asarray(depth_video[0], dtype=np.float64)
+    H, W = D0.shape
+    vv, uu = np.mgrid[0:H, 0:W]
+    prev, vel, tracking, n_set, gap, steps = 0.0, 0.0, False, 0, 0, []
+    for t in range(1, len(art.q)):
+        if not tracking and not (art.trusted[t] and abs(art.q[t]) >= PLANE_MIN_TURN_RAD):
+            continue
+        Dt = np.asarray(depth_video[t], dtype=np.float64)
+        came = (Dt > 0) & (Dt < D0 - 0.015)
+        base = prev + (gap + 1) * max(0.0, vel) if tracking else float(art.q[t])
+        gate = PLANE_GATE_RAD * (1.0 + 0.5 * gap)  # wider after frames without a plane (a door seen edge-on)
+        th = None
+        if came.sum() >= 50:
+            X = camera.cam_to_robot(camera.backproject(np.c_[uu[came], vv[came]].astype(np.float64), Dt[came]))
+            r = X - o
+            hh = r @ a
+            inside = (hh >= h_lo) & (hh <= h_hi) & (np.linalg.norm(r - np.outer(hh, a), axis=1) <= r_max)
+            X = X[inside]
+            if len(X) > 4000:
+                X = X[np.linspace(0, len(X) - 1, 4000).astype(int)]
+            if len(X) >= 50:
+                pl = cloud.fit_plane(X, 0.006, seed=seed, axis=axis_angle(a, base) @ n0,
+                                     max_angle_deg=float(np.degrees(gate)))
+                if len(pl.inliers) >= max(50, 0.15 * len(X)):
+                    n = np.asarray(pl.normal, dtype=np.float64)
+                    n = n - (n @ a) * a
+                    n /= np.linalg.norm(n)
+                    got = float(np.arctan2(np.cross(n0, n) @ a, n0 @ n))
+                    got = min((got, got - np.pi, got + np.pi), key=lambda x: abs(x - base))  # either face
+                    if abs(got - base) <= gate and (not tracking or got >= prev - 0.5 * PLANE_GATE_RAD):
+                        th = got
+        if th is None:
+            if tracking:
+                gap += 1
+                if gap > PLANE_MAX_GAP:
+                    break  # lost: the frames after keep the other sources' values
+            continue
+        if tracking:
+            steps.append((th - prev) / (gap + 1))
+            vel = float(np.median(steps[-3:]))  # one edge-on frame's error does not throw the prediction
+        prev, tracking, gap = th, True, 0
+        art.q[t], art.q_source[t] = th, "plane"
+        n_set += 1
+    return n_set
+
+
+def _refit_line(art: Articulation, P, V, min_frames: int = 3, huber_m: float = 0.006) -> bool:
+    """The revolute axis's line again, from the trusted frames whose θ the plane gave (`_plane_track`):
+    with the direction and θ(t) fixed, (I − Rₜ) p = xₜ − Rₜ x₀ for every inlier point is linear in
+    the point p (iteratively reweighted, Huber at ``huber_m``). Per-frame rigid fits turn about a line
+    poorly when only the handle's points remain (they lie along it): the oven's line was 8 cm off on
+    one dream, 1.2 cm after this. Returns whether the line was refit."""
+    frames = [t for t in range(1, len(art.q)) if art.trusted[t] and art.q_source[t] == "plane"]
+    if art.kind != "revolute" or len(frames) < min_frames:
+        return False
+    a = art.axis / np.linalg.norm(art.axis)
+    A, b = [], []
+    for t in frames:
+        R = axis_angle(a, float(art.q[t]))
+        m = art.part & V[0] & V[t] & np.isfinite(P[t]).all(axis=1)
+        A.append(np.tile(np.eye(3) - R, (int(m.sum()), 1)))
+        b.append((P[t, m] - P[0, m] @ R.T).reshape(-1))
+    A, b = np.concatenate(A), np.concatenate(b)
+    if len(b) < 3 * 6:
+        return False
+    w = np.ones(len(b))
+    for _ in range(5):
+        sw = np.sqrt(w)
+        x = np.linalg.lstsq(A * sw[:, None], b * sw, rcond=None)[0]
+        r = np.abs(A @ x - b)
+        w = np.where(r <= huber_m, 1.0, huber_m / np.maximum(r, 1e-12))
+    c = P[0, art.part].mean(axis=0)
+    art.origin = x + a * (a @ (c - x))  # the point of the line nearest the part's centroid
+    return True
+
+
 def _finish(art: Articulation):
     """The final value (the last frame with evidence, by a median of three votes: it, the one before,
     and the one before continued by the last step — robust to one wild value, no lag while the part
     still moves), the gaps filled, the confidence."""
     q = art.q
-    ev = [t for t, s in enumerate(art.q_source) if s in ("fit", "points", "depth")]
+    ev = [t for t, s in enumerate(art.q_source) if s in ("fit", "points", "depth", "plane")]
     if len(ev) >= 3:
         a, b, c = q[ev[-3]], q[ev[-2]], q[ev[-1]]
         art.q_final = float(np.median([c, b, 2 * b - a]))

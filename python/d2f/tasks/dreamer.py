@@ -680,7 +680,7 @@ class SimDreamer:
         _, world = self._world()
         cam = world.camera(self.camera)
         spec = self.spec
-        frames, depths, thumb = [], [], np.full((self.frames, 3), np.nan)
+        frames, depths, thumb, joint_q = [], [], np.full((self.frames, 3), np.nan), []
         steps_per_frame = max(1, int(round(1.0 / (self.fps * world.timestep))))
         if spec.kind == "rigid":
             poses, objects, t_grasp = self._script_rigid(world)
@@ -714,6 +714,8 @@ class SimDreamer:
             world.set_body_pose("hand", _pose(np.eye(3), _AWAY) if t == 0 else H)
             if t > 0:  # the hand is in view from frame 1 on
                 thumb[t] = H[:3, 3]
+            if spec.kind == "articulated":  # the dream's own joint value per frame (truth: for benchmarks only)
+                joint_q.append(float(np.asarray(world.joint_positions(spec.object))[j]))
             view = world.render(self._failing(world, cam, t, obj, T0_obj))
             frames.append(view.rgb.copy())
             depths.append(view.depth.copy())
@@ -735,6 +737,7 @@ class SimDreamer:
             prov["final_coverage"] = round(float(world.success().value), 4)  # the dream's own outcome
         if spec.kind == "articulated":
             prov["final_joint_position"] = float(np.asarray(world.joint_positions(spec.object))[j])
+            prov["joint_positions"] = [round(v, 6) for v in joint_q]  # per frame, as rendered
             prov["target"] = plan
             if wrong is not None:
                 prov["wrong_axis"] = wrong["provenance"]

@@ -404,7 +404,8 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                       "flow_frames_followed": p.metadata.get("flow_frames"), "of": int(len(points))}
         artefact("plan.npz", p.save)
         artefact("plan.png", lambda path: plot_plan(path, p, robot.lower, robot.upper), key="plan_plot")
-        if not p.success:
+        pulled = model is not None and opts.compliant
+        if not p.success and not pulled:
             raise _Failure("plan", f"planning failed ({p.status}): {p.message}")
 
         with stage("execute"):
@@ -413,10 +414,16 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             pull = None
             if art is not None and opts.compliant:
                 # about the joint model: a compliant closed-loop pull (`d2f.tasks.compliant`), the rigid
-                # plan its posture; the goal the dream's final opening (a prismatic part: on to its stop)
-                traj = p.trajectory
-                pull = pull_about_joint(driver, art, float(art.q_final),
-                                        posture=lambda f: traj.sample(np.array([f * float(traj.times[-1])]))[0][0],
+                # plan its posture; the goal the dream's final opening (a prismatic part: on to its stop).
+                # A rigid plan that failed leaves the pull its posture only: the grasp configuration
+                if p.success:
+                    traj = p.trajectory
+                    posture = lambda f: traj.sample(np.array([f * float(traj.times[-1])]))[0][0]  # noqa: E731
+                else:
+                    q_grasped = q0.copy()
+                    posture = lambda f: q_grasped  # noqa: E731
+                    S.plan["posture"] = f"the grasp configuration (the rigid plan failed: {p.status}: {p.message})"
+                pull = pull_about_joint(driver, art, float(art.q_final), posture=posture,
                                         until_stopped=art.kind == "prismatic")
                 if pull.status == "slipped" and pull.progress < 0.1 * float(art.q_final):
                     # the handle slid out of the compliant hand at once (a pinch near its edge: measured on
@@ -433,12 +440,16 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
                     driver.step(24)
                     q_now = np.asarray(world.robot_q)
                     p_again, _ = plan_longest(robot, q_now, points, visible, opts.steps, jp, **kw)
+                    if not p_again.success and not p.success:
+                        raise _Failure("plan", f"the handle slipped at the start of the pull and no rigid plan works "
+                                               f"({p_again.status}: {p_again.message})")
                     driver.follow((p_again if p_again.success else p).trajectory, settle=0.25)
             else:
                 driver.follow(p.trajectory, settle=0.25)
             tcp_end = driver.tcp()
             S.execution = {"max_tracking_error_rad": round(driver.max_tracking_error, 4),
-                           "tcp_error_m": round(float(np.linalg.norm(tcp_end[:3, 3] - p.tcp_poses[-1][:3, 3])), 4),
+                           "tcp_error_m": round(float(np.linalg.norm(tcp_end[:3, 3] - p.tcp_poses[-1][:3, 3])), 4)
+                           if len(p.tcp_poses) else None,
                            "gripper_width_m": round(float(world.gripper_width), 4)}
             judge.held(driver.tcp_world(), S.execution)
             closed_on_nothing = world.gripper_width < 0.004 and spec.kind != "cloth"
