@@ -72,7 +72,9 @@ class Articulation:
       the per-frame rigid fits' (the floor any joint model can reach); ``turn_rad``/``move_m``: the
       largest rotation and centroid displacement over the trusted frames.
     - ``confidence`` in [0, 1]; ``criterion``: why this kind (`CRITERION`'s rule as it applied).
-    - ``transforms`` (T, 4, 4): the trusted frames' rigid transforms from frame 0 (NaN elsewhere).
+    - ``transforms`` (T, 4, 4): the trusted frames' rigid transforms from frame 0 (NaN elsewhere);
+      ``q_fit`` (T,): the joint value the rigid fits give in the trusted frames (NaN elsewhere), before
+      any other source overrides ``q`` there.
     """
 
     kind: str
@@ -90,6 +92,7 @@ class Articulation:
     confidence: float
     criterion: str
     transforms: np.ndarray = field(repr=False, default=None)
+    q_fit: np.ndarray = field(repr=False, default=None)  # the rigid fits' own θ(t)/d(t) (trusted frames; NaN elsewhere)
 
     def pose(self, q: float) -> np.ndarray:
         """The part's 4×4 transform from frame 0 at joint value ``q`` (revolute or prismatic)."""
@@ -133,7 +136,8 @@ class Articulation:
                 "part": np.nonzero(self.part)[0].tolist(), "n": int(len(self.part)),
                 "trusted": np.nonzero(self.trusted)[0].tolist(), "residual_m": float(self.residual_m),
                 "residual_free_m": float(self.residual_free_m), "turn_rad": float(self.turn_rad),
-                "move_m": float(self.move_m), "confidence": float(self.confidence), "criterion": self.criterion}
+                "move_m": float(self.move_m), "confidence": float(self.confidence), "criterion": self.criterion,
+                **({} if self.q_fit is None else {"q_fit": f(self.q_fit)})}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Articulation":
@@ -149,7 +153,7 @@ class Articulation:
         trusted[np.asarray(d["trusted"], dtype=int)] = True
         return cls(d["kind"], g("axis"), g("origin"), q, list(d["q_source"]), float(d["q_final"]), part, trusted,
                    float(d["residual_m"]), float(d["residual_free_m"]), float(d["turn_rad"]), float(d["move_m"]),
-                   float(d["confidence"]), str(d["criterion"]))
+                   float(d["confidence"]), str(d["criterion"]), q_fit=g("q_fit") if "q_fit" in d else None)
 
 
 # --- 1. per-frame rigid transforms -------------------------------------------------------------------
@@ -382,6 +386,7 @@ def fit_articulation(points: np.ndarray, visible: np.ndarray, part: np.ndarray, 
         art.q_final = float("nan")
         art.confidence = 0.0
         return art
+    art.q_fit = np.where(ok, art.q, np.nan)
     _extend(art, P, V, depth_video, camera, tol_m, q_range_rad)
     if _plane_track(art, P, depth_video, camera, seed=seed):
         _refit_line(art, P, V)
@@ -600,8 +605,10 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
     out = {"angle_deg": None, "distance_m": None, "consistent": None, "reason": "too few trusted frames to split"}
     if art.kind not in ("revolute", "prismatic") or len(frames) < 6:
         return out
-    # split where the joint has gone half its trusted way (the motion, not the clock, is what is halved)
-    qs = np.abs(art.q[frames])
+    # split where the joint has gone half its trusted way (the motion, not the clock, is what is halved),
+    # by the rigid fits' own values (a door's θ may come from its plane since: `_plane_track`)
+    q = art.q if art.q_fit is None else np.where(np.isfinite(art.q_fit), art.q_fit, art.q)
+    qs = np.abs(q[frames])
     mid = frames[int(np.searchsorted(qs, 0.5 * qs.max()))] if qs.max() > 0 else frames[len(frames) // 2]
     halves = [frames[frames <= mid], frames[frames >= mid]]
     rng = np.random.default_rng(seed)
