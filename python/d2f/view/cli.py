@@ -54,4 +54,24 @@ def run(args: argparse.Namespace) -> int:
         pass
     finally:
         viewer.stop()
+    _exit_if_threads_linger()
     return 0
+
+
+def _exit_if_threads_linger(grace_s: float = 3.0) -> None:
+    """After the server stopped: a browser that still holds viser's websocket can keep a non-daemon
+    thread alive, and the interpreter would wait for it at exit (Ctrl-C seen, the command not ending).
+    Such threads get ``grace_s``; then the process ends with 0, its output flushed."""
+    import os
+    import threading
+    import time
+
+    deadline = time.monotonic() + grace_s
+    while time.monotonic() < deadline:
+        alive = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon and t.is_alive()]
+        if not alive:
+            return
+        time.sleep(0.1)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
