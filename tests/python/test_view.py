@@ -389,8 +389,7 @@ def test_the_live_server_draws_the_scene_in_headless_chromium(run_dir, tmp_path,
     finally:
         proc.send_signal(signal.SIGINT)  # Ctrl-C: the command stops the server and ends with 0
         try:
-            rc = proc.wait(timeout=60)  # viser's stop joins its threads for up to ~6 s; on a loaded 2-core machine
-            # (a CI run beside benchmarks) 20 s once did not suffice
+            rc = proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             proc.kill()
             raise

@@ -45,6 +45,12 @@ def run(args: argparse.Namespace) -> int:
               f"static client (its index.html?playbackPath=<url of the file>)")
         if args.port is None:
             return 0
+    import signal
+
+    # Ctrl-C stops the server even when this process was started with SIGINT ignored (a parent that
+    # ignores it, e.g. a test runner after a worker pool, passes that on: Python then raises no
+    # KeyboardInterrupt and the command would never end)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     viewer = view.serve(data, host=args.host, port=8080 if args.port is None else args.port,
                         plain_lighting=args.plain_lighting)
     print(f"d2f view: {args.path} at {viewer.url} (Ctrl-C to stop)", flush=True)
@@ -54,24 +60,5 @@ def run(args: argparse.Namespace) -> int:
         pass
     finally:
         viewer.stop()
-    _exit_if_threads_linger()
     return 0
 
-
-def _exit_if_threads_linger(grace_s: float = 3.0) -> None:
-    """After the server stopped: a browser that still holds viser's websocket can keep a non-daemon
-    thread alive, and the interpreter would wait for it at exit (Ctrl-C seen, the command not ending).
-    Such threads get ``grace_s``; then the process ends with 0, its output flushed."""
-    import os
-    import threading
-    import time
-
-    deadline = time.monotonic() + grace_s
-    while time.monotonic() < deadline:
-        alive = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon and t.is_alive()]
-        if not alive:
-            return
-        time.sleep(0.1)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(0)
