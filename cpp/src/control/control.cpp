@@ -34,6 +34,25 @@ constexpr char kMagic[8] = {'D', '2', 'F', 'T', 'R', 'A', 'J', '\0'};
 constexpr std::uint32_t kVersion = 1;      // a joint trajectory
 constexpr std::uint32_t kVersionPull = 2;  // and a pull (d2f_pull)
 constexpr std::size_t kPullDoubles = 3 + 3 + 16 + 3 + 6 + 6 + 4;  // + torque_limit[dof]
+
+// A pull's doubles in the file's order (d2f_trajectory_save's layout), each as (pointer, count): the
+// one list both the reader and the writer walk. `Pull` is d2f_pull or const d2f_pull.
+template <class Pull, class F>
+void pull_fields(Pull& p, std::size_t dof, F&& f) {
+  f(p.axis, 3);
+  f(p.origin, 3);
+  f(p.grasp, 16);
+  f(&p.q_start, 1);
+  f(&p.q_goal, 1);
+  f(&p.lead, 1);
+  f(p.gains.stiffness, 6);
+  f(p.gains.damping, 6);
+  f(&p.gains.force_limit, 1);
+  f(&p.gains.moment_limit, 1);
+  f(&p.gains.nullspace_stiffness, 1);
+  f(&p.gains.nullspace_damping, 1);
+  f(p.gains.torque_limit, dof);
+}
 constexpr std::size_t kHeader = 8 + 4 + 4 + 8;
 
 // CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib.crc32.
@@ -258,23 +277,10 @@ d2f_trajectory* d2f_trajectory_load(const char* path, d2f_error* err) {
   std::memcpy(v.data(), at + 4, 8 * v.size());
   pull.kind = static_cast<int>(kind);
   const double* x = v.data();
-  auto take = [&x](double* dst, std::size_t n) {
+  pull_fields(pull, dof, [&x](double* dst, std::size_t n) {
     std::memcpy(dst, x, 8 * n);
     x += n;
-  };
-  take(pull.axis, 3);
-  take(pull.origin, 3);
-  take(pull.grasp, 16);
-  take(&pull.q_start, 1);
-  take(&pull.q_goal, 1);
-  take(&pull.lead, 1);
-  take(pull.gains.stiffness, 6);
-  take(pull.gains.damping, 6);
-  take(&pull.gains.force_limit, 1);
-  take(&pull.gains.moment_limit, 1);
-  take(&pull.gains.nullspace_stiffness, 1);
-  take(&pull.gains.nullspace_damping, 1);
-  take(pull.gains.torque_limit, dof);
+  });
   pull.gains.dof = dof;
   d2f_error why{};
   if (d2f_pull_check(&pull, &why) != D2F_OK) {
@@ -314,19 +320,7 @@ d2f_status d2f_trajectory_save(const d2f_trajectory* traj, const char* path, d2f
     const std::uint32_t kind = static_cast<std::uint32_t>(p.kind);
     const auto* k = reinterpret_cast<const unsigned char*>(&kind);
     bytes.insert(bytes.end(), k, k + 4);
-    put(p.axis, 3);
-    put(p.origin, 3);
-    put(p.grasp, 16);
-    put(&p.q_start, 1);
-    put(&p.q_goal, 1);
-    put(&p.lead, 1);
-    put(p.gains.stiffness, 6);
-    put(p.gains.damping, 6);
-    put(&p.gains.force_limit, 1);
-    put(&p.gains.moment_limit, 1);
-    put(&p.gains.nullspace_stiffness, 1);
-    put(&p.gains.nullspace_damping, 1);
-    put(p.gains.torque_limit, dof);
+    pull_fields(p, dof, put);
   }
   const std::uint32_t crc = crc32(bytes.data(), bytes.size());
   bytes.resize(bytes.size() + 4);

@@ -37,6 +37,7 @@ from d2f.geometry import angle_about, axis_angle, ransac_rigid, transform
 __all__ = ["Articulation", "ArticulationError", "CRITERION", "axis_consistency", "fit_articulation", "opening_from_depth"]
 
 KINDS = ("revolute", "prismatic", "free")
+EVIDENCE = ("fit", "points", "depth", "plane")  # the q sources that are evidence (not interpolated or held)
 
 CRITERION = ("revolute when the part turns at least 0.15 rad (8.6°) over the trusted frames and the "
              "revolute model explains its points within 1.5 cm (median); else prismatic when it turns "
@@ -126,7 +127,7 @@ class Articulation:
     @property
     def last_evidence(self) -> int:
         """The last frame whose q came from the video (fit, points or depth); -1 when none."""
-        idx = [t for t, s in enumerate(self.q_source) if s in ("fit", "points", "depth", "plane")]
+        idx = [t for t, s in enumerate(self.q_source) if s in EVIDENCE]
         return idx[-1] if idx else -1
 
     def to_dict(self) -> dict:
@@ -563,7 +564,7 @@ def _finish(art: Articulation):
     and the one before continued by the last step — robust to one wild value, no lag while the part
     still moves), the gaps filled, the confidence."""
     q = art.q
-    ev = [t for t, s in enumerate(art.q_source) if s in ("fit", "points", "depth", "plane")]
+    ev = [t for t, s in enumerate(art.q_source) if s in EVIDENCE]
     if len(ev) >= 3:
         a, b, c = q[ev[-3]], q[ev[-2]], q[ev[-1]]
         art.q_final = float(np.median([c, b, 2 * b - a]))

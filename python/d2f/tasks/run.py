@@ -29,7 +29,7 @@ import numpy as np
 from d2f._json import write_json_atomic
 from d2f.pipeline.clearance import RobotClearance
 from d2f.pipeline.plan import (INTERFACES, MODEL_MIN_CONFIDENCE, grasp_plans, grasp_rolls, grasp_tilts, grasp_window, hand_contact_frame, plan_flow,
-                              plan_longest, rigid_inliers, seen_prefix)
+                              plan_longest, rigid_inliers, seen_prefix, trusted_joint)
 from d2f.tasks.judge import Judge
 from d2f.tasks.specs import TaskSpec, task_spec
 
@@ -412,7 +412,7 @@ def run_task(task: str, seed: int = 0, out: str | Path | None = None, options: R
             S.executed = True
             art = flow.articulation if model is not None else None
             pull = None
-            if art is not None and opts.compliant:
+            if pulled:
                 # about the joint model: a compliant closed-loop pull (`d2f.tasks.compliant`), the rigid
                 # plan its posture; the goal the dream's final opening (a prismatic part: on to its stop).
                 # A rigid plan that failed leaves the pull its posture only: the grasp configuration
@@ -706,7 +706,7 @@ def _model_flow(flow, S, wanted: bool):
                     sources={k: art.q_source.count(k) for k in sorted(set(art.q_source))},
                     **{f"final_{unit}": round(float(conv(art.q_final)), 3) if np.isfinite(art.q_final) else None})
     S.provenance["articulation"] = info
-    if art is None or art.kind == "free" or art.confidence < MODEL_MIN_CONFIDENCE:
+    if trusted_joint(art) is None:
         info["why_not"] = ("no joint model" if art is None else "a free part: no joint" if art.kind == "free"
                            else f"confidence {art.confidence:.2f} < {MODEL_MIN_CONFIDENCE}")
         return None
