@@ -120,6 +120,16 @@ def test_the_record_round_trips():
     np.testing.assert_allclose(back.axis, art.axis, atol=1e-6)
     np.testing.assert_allclose(back.q, art.q, atol=1e-6)
     assert back.kind == art.kind and back.q_source == art.q_source
+    # the saved axis (6 decimals) comes back exactly unit: the poses it gives are rigid to the IK's
+    # 1e-6 check (a 3-4e-6 error in a loaded axis once made a finishing push's IK refuse its target)
+    d = art.to_dict()
+    d["axis"] = [1.00001 * v for v in d["axis"]]
+    back = Articulation.from_dict(d)
+    assert abs(np.linalg.norm(back.axis) - 1.0) < 1e-12
+    R = back.pose(1.2)[:3, :3]
+    assert np.abs(R.T @ R - np.eye(3)).max() < 1e-12
+    with pytest.raises(ValueError, match="unit axis"):
+        Articulation.from_dict({**d, "axis": [0.0, 0.0, 0.0]})
     with pytest.raises(ValueError, match="d2f.Articulation"):
         Articulation.from_dict({"kind": "revolute"})
 

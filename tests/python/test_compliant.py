@@ -181,6 +181,20 @@ def test_finishing_moves_need_a_revolute_joint_and_a_goal_beyond(robot):
         pull_about_joint(SimpleNamespace(world=None, robot=robot), hinge, -0.1)
 
 
+def test_a_push_about_an_axis_saved_to_six_decimals_builds_rigid_targets(robot):
+    """An axis 3e-6 off unit length (a record's rounding) gave contact frames that the IK refuses as not
+    rigid ('target must be a rigid 4x4 transform'): the push normalises it."""
+    rng = np.random.default_rng(1)
+    # a 0.4 m wide, 0.3 m tall panel standing on a hinge along y at x = 0.55
+    pts = np.c_[np.full(200, 0.55), rng.uniform(-0.2, 0.2, 200), rng.uniform(0.05, 0.35, 200)]
+    hinge = SimpleNamespace(kind="revolute", axis=np.array([0.0, -1.0, 0.0]) * (1.0 + 3e-6), origin=np.array([0.55, 0.0, 0.03]))
+    q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+    got = plan_push(robot, hinge, np.radians(30.0), np.radians(70.0), pts, q)  # must not raise
+    if got is not None:
+        R = got.start[:3, :3]
+        assert np.abs(R.T @ R - np.eye(3)).max() < 1e-9
+
+
 def test_the_opening_is_seen_in_one_depth_image():
     """`opening_from_depth` on a render of the door set to 50°, posing the door's frame-0 surface points
     (taken from the closed door's depth, as a flow's are) about the true hinge."""

@@ -152,7 +152,13 @@ class Articulation:
         part[np.asarray(d["part"], dtype=int)] = True
         trusted = np.zeros(len(q), bool)
         trusted[np.asarray(d["trusted"], dtype=int)] = True
-        return cls(d["kind"], g("axis"), g("origin"), q, list(d["q_source"]), float(d["q_final"]), part, trusted,
+        axis = g("axis")
+        if d["kind"] != "free":  # saved to 6 decimals: unit again, or the poses it gives are not rigid to 1e-6
+            n_axis = float(np.linalg.norm(axis))
+            if not (np.isfinite(n_axis) and n_axis > 0.5):
+                raise ValueError(f"a {d['kind']} articulation needs a unit axis, got {d['axis']}")
+            axis = axis / n_axis
+        return cls(d["kind"], axis, g("origin"), q, list(d["q_source"]), float(d["q_final"]), part, trusted,
                    float(d["residual_m"]), float(d["residual_free_m"]), float(d["turn_rad"]), float(d["move_m"]),
                    float(d["confidence"]), str(d["criterion"]), q_fit=g("q_fit") if "q_fit" in d else None)
 

@@ -328,6 +328,7 @@ def plan_push(robot, articulation, opening: float, goal: float, part_points0: np
     if articulation.kind != "revolute":
         return None
     a = np.asarray(articulation.axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)  # the contact frames below are built from it: exactly unit
     o = np.asarray(articulation.origin, dtype=np.float64)
     P = np.asarray(part_points0, dtype=np.float64)
     P = P[np.isfinite(P).all(axis=1)]
