@@ -269,6 +269,9 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
     facing[0] = np.arctan2(G0[1, 3], G0[0, 3])  # the shoulder turned towards the grasp
     seeds = [q_start, facing] + [base + np.asarray(d) for base in (q_start, facing) for d in _SEED_MOVES]
     found: dict[int, GraspChoice] = {}
+    # IK from different seeds often lands on the same grasp configuration (27 % of the solves of an oven
+    # run): its plan is planned once (keyed by the candidate and the configuration to 1e-4 rad)
+    planned: dict[bytes, tuple] = {}
     for gi in grasps.order:
         if sum(f.works for f in found.values()) >= want:
             break  # enough grasps with a working plan to try
@@ -289,13 +292,17 @@ def grasp_plans(robot, grasps, points, visible, q_start, steps: int, joint_plan:
                 except ValueError:
                     continue
                 q_pre = np.asarray(r_pre.q)
-                try:
-                    trial, _ = plan_longest(robot, q_g, points, visible, steps, joint_plan, **options)
-                    plan_cost, done = grasp_plan_cost(trial, len(points))  # the whole flow followed first
-                    if clearance is not None and clearance(trial) < 0.005:
-                        plan_cost, done = plan_cost + 100.0, False  # the hand would meet the table
-                except ValueError:
-                    trial, plan_cost, done = None, np.inf, False
+                key = np.round(cand, 6).tobytes() + np.round(q_g, 4).tobytes()
+                if key not in planned:
+                    try:
+                        trial, _ = plan_longest(robot, q_g, points, visible, steps, joint_plan, **options)
+                        plan_cost, done = grasp_plan_cost(trial, len(points))  # the whole flow followed first
+                        if clearance is not None and clearance(trial) < 0.005:
+                            plan_cost, done = plan_cost + 100.0, False  # the hand would meet the table
+                    except ValueError:
+                        trial, plan_cost, done = None, np.inf, False
+                    planned[key] = (trial, plan_cost, done)
+                trial, plan_cost, done = planned[key]
                 cost = plan_cost + 0.01 * float(np.abs(q_pre - q_start).sum())  # then the nearer pre-grasp
                 if gi not in found or cost < found[gi].cost:
                     found[int(gi)] = GraspChoice(cand, pre, q_pre, q_g, int(gi), trial, cost)
