@@ -155,16 +155,47 @@ def _bad_input_types() -> tuple[type, ...]:
     return tuple(types)
 
 
+def next_step(args: argparse.Namespace) -> str | None:
+    """The line that ends a run: where to look next (``d2f view`` on what the command wrote), or None."""
+    out = getattr(args, "out", None)
+    if out is None or args.command not in ("run", "eval", "flow", "plan"):
+        return None
+    out = Path(out)
+    if args.command == "eval":  # trial folders hold flows only with --artifacts
+        trials = sorted(p.parent for p in out.glob("**/flow.npz")) if out.is_dir() else []
+        return f"look at a trial in 3D: d2f view {trials[0]}" if trials else None
+    if out.is_dir() and any(out.glob("*.npz")) or out.is_file() and out.suffix == ".npz":
+        return f"look at it in 3D: d2f view {out}"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
+    program = argv is None  # the d2f program itself (the console script, python -m d2f.cli), not a caller in Python
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv  # also after the subcommand: d2f run ... --debug
     args = parser.parse_args([a for a in argv if a != "--debug"] if debug else argv)
     args.debug = debug
+    if program and not debug and args.command != "view":  # d2f view serves until Ctrl-C: its output is its own
+        from d2f.cli._quiet import quiet_stderr
+
+        with quiet_stderr():
+            return _run(args)
+    return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Runs the parsed command; maps its exceptions to the exit codes above."""
     name = " ".join(str(x) for x in (args.command, *(getattr(args, k, None) for k in ("scene_command", "pusht_command", "rl_command")))
                     if x)
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        if rc in (EXIT_OK, EXIT_FAILED):
+            hint = next_step(args)
+            if hint:
+                sys.stdout.flush()
+                print(hint, flush=True)
+        return rc
     except KeyboardInterrupt:
         print(f"d2f {name}: interrupted", file=sys.stderr)
         return 130

@@ -91,8 +91,11 @@ def run_eval(args: argparse.Namespace) -> int:
         args.policy = str(shipped(args.embodiment, args.reward))  # none ships for it: one line, exit 2
     if args.policy is not None:
         load_policy(args.policy, args.embodiment)  # a policy for another embodiment: one line, exit 2
+    else:  # said out loud: a table of the zero action is easy to take for a trained policy's
+        print("d2f rl eval: no --policy given: rolling out the zero action (a do-nothing baseline, "
+              "not a trained policy); pass --policy DIR or --policy shipped", flush=True)
     res = evaluate(args.embodiment, args.reward, args.episodes, args.seed, args.out, policy=args.policy, flow=args.flow,
                    horizon=args.horizon, progress=not args.no_progress)
-    print(f"{res['successes']}/{res['episodes']} opened (mean final hinge {res['mean_hinge_deg']:.1f} deg): "
-          f"{args.out}/results.json")
+    print(f"{res['successes']}/{res['episodes']} opened (mean final hinge {res['mean_hinge_deg']:.1f} deg"
+          + (", zero action" if args.policy is None else "") + f"): {args.out}/results.json")
     return EXIT_OK
