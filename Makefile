@@ -9,7 +9,7 @@ PY     := $(VENV)/bin/python
 BUILD  := build
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all demo test build bootstrap venv bench clean distclean sanitize
+.PHONY: all demo test build bootstrap venv bench clean distclean sanitize docs
 
 all: build
 
@@ -37,12 +37,19 @@ test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	$(PY) -m pytest -q
 	@bash scripts/run_examples.sh "$(PY)" "$(BUILD)"
+	@$(MAKE) --no-print-directory docs
+
+# The documentation (Sphinx, reStructuredText; the docs extra, which scripts/venv.sh installs): warnings are
+# errors. The CLI reference and the results tables it includes are generated files, checked by pytest.
+docs: build
+	$(PY) -m sphinx -b html -q -W --keep-going -d $(BUILD)/docs/doctrees docs $(BUILD)/docs/html
+	@echo "docs: $(BUILD)/docs/html/index.html"
 
 demo: build
 	@echo "d2f demo: Put Bread in Bowl on the offline default (sim dreamer -> flow -> grasp -> plan -> Bullet)"
 	$(VENV)/bin/d2f run --task bread_in_bowl --seed 0 --out out/demo
 
-# The long fuzz campaign (issue 14): >= 10^5 hypothesis inputs over the loaders, the bindings, the C API
+# The long fuzz campaign: >= 10^5 hypothesis inputs over the loaders, the bindings, the C API
 # (ctypes) and the CLI, each case in a worker subprocess; prints inputs, crashes, hangs, NaN-with-OK and
 # foreign exceptions per target. Its bounded smoke run is part of pytest (tests/python/fuzz).
 FUZZ_INPUTS ?= 100000

@@ -24,6 +24,7 @@ for extra in ("learned", "hand", "pusht", "rl"):  # every backend's tests run in
     for r in p["project"]["optional-dependencies"][extra]: print(r)
 for r in p["project"]["optional-dependencies"]["video"]: print(r)  # video: the diffusers contract tests
 for r in p["project"]["optional-dependencies"]["view"]: print(r)  # view: d2f view and its headless-browser test
+for r in p["project"]["optional-dependencies"]["docs"]: print(r)  # docs: make docs (part of make test)
 PY
 )
 echo "venv: installing ${#reqs[@]} Python requirement(s)"

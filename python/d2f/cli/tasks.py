@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--no-hand", action="store_true", help="do not look for the hand (mediapipe) in the video")
     p.add_argument("--video-generator", choices=["sim", "file", "wan", "cogvideox", "ltx"], default=None,
                    help="where the task's video comes from (default: file with --video, else sim); wan, cogvideox, ltx: "
-                        "an image-to-video model from --models-dir (pip install 'd2f[video]'; the README's table)")
+                        "an image-to-video model from --models-dir (pip install 'd2f[video]'; docs/guide/video-models.rst)")
     add_video_model_arguments(p.add_argument_group("video models and candidates (--task)"))
     p.add_argument("--video", help="the video (mp4, folder of frames, .npy): --video-generator file, or a run from files")
     p.add_argument("--out", required=True, help="output folder")
