@@ -37,7 +37,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(D2fDependencies)
 
-# Assets for C++ tests and examples: one resolver, defined here (STYLE.md 17).
+# Assets for C++ tests and examples: one resolver, defined here (docs/style.rst 17).
 set(D2F_ROBOTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/robots)
 get_filename_component(D2F_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared ABSOLUTE)
 set(D2F_FIXTURES_DIR ${D2F_SHARED_DIR}/fixtures)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Examples are tests (STYLE.md 15): run every Python example and every built C++ example; any
+# Examples are tests (docs/style.rst 15): run every Python example and every built C++ example; any
 # non-zero exit fails `make test`.
 set -euo pipefail
 py=${1:-.venv/bin/python}

@@ -1,4 +1,4 @@
-"""Atomic writes: the package's one writer (STYLE.md 11).
+"""Atomic writes: the package's one writer (docs/style.rst 11).
 
 A file is written to a temporary file beside its destination, flushed to disk (``fsync``), given the
 mode a plain ``open(path, "w")`` would give it (0666 less the umask, typically 0644 — not mkstemp's

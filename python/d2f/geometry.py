@@ -1,7 +1,7 @@
 """Rigid-motion geometry shared by the perception and planning stages: weighted Kabsch fits, RANSAC
 over them, axis-angle rotations and the SO(3) angle about a given axis.
 
-Conventions (DESIGN.md): points (N, 3) float64 [m]; rotations 3×3; transforms 4×4 homogeneous.
+Conventions (docs/design.rst): points (N, 3) float64 [m]; rotations 3×3; transforms 4×4 homogeneous.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The one resolver for robot assets (STYLE.md 17).
+"""The one resolver for robot assets (docs/style.rst 17).
 
 ``path("franka_panda")`` is the URDF of a robot shipped with d2f; ``directory(name)`` its folder.
 Assets are looked up in the installed package data first (``d2f/_robots`` in a wheel), then in the

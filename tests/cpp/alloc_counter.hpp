@@ -1,5 +1,5 @@
 #pragma once
-// Allocation counters for allocation tests (STYLE.md 6). Include it in exactly one translation unit
+// Allocation counters for allocation tests (docs/style.rst 6). Include it in exactly one translation unit
 // of a test binary of its own: it replaces the allocators of the whole binary.
 //
 // - g_allocations counts global operator new in all its forms (plain, nothrow, aligned), each paired

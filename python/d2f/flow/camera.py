@@ -1,6 +1,6 @@
 """The calibrated camera of the observation: intrinsics ``K`` and extrinsics ``T_robot_cam``.
 
-Conventions (``../shared/DESIGN.md``): OpenCV camera frame (x right, y down, z forward); ``K`` is 3×3
+Conventions (``docs/design.rst``): OpenCV camera frame (x right, y down, z forward); ``K`` is 3×3
 in pixels for an image of ``width``×``height``; ``T_robot_cam`` is the 4×4 camera-to-robot transform
 (a point ``p_cam`` maps to ``T_robot_cam @ [p_cam, 1]``). The JSON form is
 ``{"width": W, "height": H, "K": [[...] ×3], "T_robot_cam": [[...] ×4]}``.

@@ -2,7 +2,7 @@
 
 - :func:`align_scale_shift` — the paper's global (s*, b*) that maps a relative depth of frame 1 to D0,
   Z_t = s* Z̃_t + b* (paper Sec. III-B "Video Depth Estimation"), fitted robustly on pixels valid in
-  both maps only (holes never enter the fit — DESIGN.md pitfalls), with the residual reported.
+  both maps only (holes never enter the fit — docs/design.rst, Pitfalls), with the residual reported.
 - :class:`ProvidedDepth` — a depth video that comes with the frames (metric, or relative and aligned).
 - :class:`DepthAnything` — Depth Anything V2 through ``transformers`` from local weights (relative
   inverse depth, aligned to D0 in disparity space).

@@ -195,7 +195,7 @@ class GroundingDino:
     The prompt is the object name, lower-cased and ending in "." (the model's format). The image is
     resized so its short side is ``short_side`` (long side ≤ ``max_side``), ImageNet-normalised, RGB.
     The box with the highest score (max sigmoid over the prompt's tokens) wins — never the first one
-    (DESIGN.md pitfalls); below ``box_threshold`` it is a :class:`NoDetectionError`.
+    (docs/design.rst, Pitfalls); below ``box_threshold`` it is a :class:`NoDetectionError`.
     """
 
     name = "grounding-dino"

@@ -1,4 +1,4 @@
-"""Where learned backends find their weights — never on the network (DESIGN.md: no code downloads).
+"""Where learned backends find their weights — never on the network (docs/design.rst: no code downloads).
 
 The models folder is ``--models-dir`` or ``$D2F_MODELS_DIR``, laid out as:
 

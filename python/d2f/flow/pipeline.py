@@ -161,7 +161,7 @@ def extract_flow(inputs: FlowInputs, stages: FlowStages, options: FlowOptions | 
             visible = flt.reject_jumps(points, visible, min_jump_m=1.5 * opt.outlier_min_m)
             visible = flt.reject_outliers_3d(points, visible, min_dev_m=opt.outlier_min_m)
         # a point without a position at t = 0 has no reference to follow: invisible throughout
-        # (DESIGN.md pitfalls: points invisible at t = 0 must not be attached to the gripper)
+        # (docs/design.rst, Pitfalls: points invisible at t = 0 must not be attached to the gripper)
         visible &= visible[0][None, :]
         if opt.smooth_window > 1:
             points = flt.smooth_temporal(points, visible, opt.smooth_window)

@@ -1,7 +1,7 @@
 """Stage 3, sample: n query pixels on the object mask, spread out in 3D (paper Sec. III-B).
 
 Erode the mask (keeps queries off the object's silhouette, where depth mixes object and background),
-keep pixels with valid D0 (holes never enter the sampling — DESIGN.md pitfalls), lift them with D0 and
+keep pixels with valid D0 (holes never enter the sampling — docs/design.rst, Pitfalls), lift them with D0 and
 pick n by farthest-point sampling in 3D from a seeded start.
 """
 

@@ -186,7 +186,7 @@ class CoTracker:
         model = self._load()
         T = frames.shape[0]
         q = np.asarray(queries, dtype=np.float64).reshape(-1, 2)
-        # RGB 0–255 float, (B, T, 3, H, W): never [0, 1] (DESIGN.md pitfalls).
+        # RGB 0–255 float, (B, T, 3, H, W): never [0, 1] (docs/design.rst, Pitfalls).
         video = torch.from_numpy(np.ascontiguousarray(frames)).to(self.device).permute(0, 3, 1, 2)[None].float()
         qt = torch.zeros((1, len(q), 3), dtype=torch.float32, device=self.device)
         qt[0, :, 1:] = torch.from_numpy(q).float()

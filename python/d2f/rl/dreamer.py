@@ -1,4 +1,4 @@
-"""The dreamer of Open Door's RL reference (DESIGN.md, "the dreamer"): a video of the door opening by
+"""The dreamer of Open Door's RL reference (docs/design.rst, "the dreamer"): a video of the door opening by
 itself, performed in the dream's own copy of the scene — the robot hidden, the handle turned and the
 hinge swung open frame by frame, rendered from a camera on the opening side, with a relative,
 affinely distorted depth video. Like `d2f.tasks.dreamer` it plays the video model and so may move and

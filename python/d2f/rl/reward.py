@@ -40,7 +40,7 @@ class FlowReward:
     ``flow``: the reference P_{1:T}, (T, n, 3) [m] in the object's frame, or an object with ``points``
     (and optionally ``visible`` (T, n) bool) such as `d2f.rl.ReferenceFlow` or a `d2f.flow.ObjectFlow`
     already expressed in the object frame. ``visible``: which entries to use; an invisible entry's
-    position is never read (DESIGN.md), a frame's mean runs over its visible particles among those
+    position is never read (docs/design.rst), a frame's mean runs over its visible particles among those
     visible in frame 1. ``t_end``: the last frame of the object's motion (1-based, as the paper's
     t ∈ {1 … t_end}); default: the last frame. ``particle_weight`` 0.75 and ``ee_weight`` 0.25 are the
     paper's."""

@@ -72,7 +72,7 @@ TEST(Ik, UnreachableTargetFailsAtOnce) {
   EXPECT_EQ(r.iterations, 0);
   EXPECT_GT(r.position_error, 0.5);
   EXPECT_TRUE(m.within_limits(r.q));
-  (void)us;  // timing is reported by bench/, not asserted here (STYLE.md 16)
+  (void)us;  // timing is reported by bench/, not asserted here (docs/style.rst 16)
 }
 
 TEST(Ik, InfeasibleOrientationWithinReachReportsNotConverged) {

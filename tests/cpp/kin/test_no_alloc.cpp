@@ -1,5 +1,5 @@
 // FK, Jacobian, FK+Jacobian and manipulability do not touch the heap after construction
-// (STYLE.md 6). A counting global operator new proves it, and Eigen's EIGEN_RUNTIME_NO_MALLOC check
+// (docs/style.rst 6). A counting global operator new proves it, and Eigen's EIGEN_RUNTIME_NO_MALLOC check
 // (live in this build: no_malloc.hpp) sees the allocations Eigen makes through malloc.
 #include <gtest/gtest.h>
 

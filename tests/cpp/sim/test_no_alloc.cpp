@@ -1,4 +1,4 @@
-// Stepping a warmed-up world and rendering into a sized image do not touch the heap (STYLE.md 6):
+// Stepping a warmed-up world and rendering into a sized image do not touch the heap (docs/style.rst 6):
 // a counting operator new, and Bullet's own aligned allocator hooked to the same counter, prove it.
 #include <d2f/sim/world.hpp>
 

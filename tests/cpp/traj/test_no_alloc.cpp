@@ -1,5 +1,5 @@
 // The trajectory-optimisation objective (with gradient) and the joint-trajectory sampler do not touch
-// the heap after construction (STYLE.md 6): a counting global operator new proves it.
+// the heap after construction (docs/style.rst 6): a counting global operator new proves it.
 #include <d2f/spline/joint_trajectory.hpp>
 #include <d2f/traj/rigid_grasp.hpp>
 
