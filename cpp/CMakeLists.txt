@@ -32,7 +32,7 @@ set_target_properties(d2f_control_shared PROPERTIES OUTPUT_NAME d2f_control EXPO
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(d2f::control ALIAS d2f_control_shared)
 
-# d2f_core: the C++ engine. One folder per area under include/d2f/ and src/ (DESIGN.md, Layers);
+# d2f_core: the C++ engine. One folder per area under include/d2f/ and src/ (docs/design.rst, Layers);
 # each src/<area>/CMakeLists.txt adds its sources and the private libraries it links.
 add_library(d2f_core STATIC)
 add_library(d2f::core ALIAS d2f_core)

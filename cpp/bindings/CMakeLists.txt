@@ -1,4 +1,4 @@
-# d2f._core: conversions only (STYLE.md 1–2). One file per area.
+# d2f._core: conversions only (docs/style.rst 1–2). One file per area.
 find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG QUIET)
 if(NOT pybind11_FOUND)

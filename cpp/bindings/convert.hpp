@@ -1,5 +1,5 @@
 #pragma once
-// The one conversion helper at the binding boundary (STYLE.md 11): every array argument is checked
+// The one conversion helper at the binding boundary (docs/style.rst 11): every array argument is checked
 // by `check_real_array` before pybind11 converts it. Without it numpy casts silently: complex arrays
 // lose their imaginary part, strings parse as numbers, object arrays are unpacked.
 //

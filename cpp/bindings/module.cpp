@@ -1,4 +1,4 @@
-// The module file only assembles (STYLE.md 2).
+// The module file only assembles (docs/style.rst 2).
 #include "bindings.hpp"
 
 PYBIND11_MODULE(_core, m) {

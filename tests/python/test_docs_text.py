@@ -30,15 +30,9 @@ def test_no_issue_numbers_in_user_facing_text():
         assert not hits, (p, hits)
 
 
-# Citations of the design and style notes by their old names, or of documents beside the repository.
-# Comments in these files are rewritten by a change waiting for the files' owners to finish their work
-# (the C++ engine and the task dreamer); the test lists them so that no new one appears meanwhile.
-PENDING = {
-    "python/d2f/tasks/dreamer.py", "cpp/CMakeLists.txt", "cpp/bindings/convert.hpp", "cpp/bindings/CMakeLists.txt",
-    "cpp/bindings/module.cpp", "cpp/include/d2f/sim/world.hpp", "cpp/include/d2f/sim/scene.hpp",
-    "cpp/include/d2f/kin/robot_model.hpp", "cpp/include/d2f/rl/door_env.hpp", "cpp/include/d2f/core/error.hpp",
-    "cpp/src/kin/robot_model.cpp",
-}
+# Citations of the design and style notes by their old names, or of documents beside the repository:
+# none may appear (the notes are docs/design.rst and docs/style.rst).
+PENDING: set[str] = set()
 ABSENT = re.compile(r"\b(?:DESIGN|STYLE)\.md\b|\.\./shared/(?:DESIGN|STYLE|paper)")
 
 

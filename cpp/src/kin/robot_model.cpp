@@ -465,7 +465,7 @@ IkResult RobotModel::ik(const Pose& target, const Eigen::Ref<const Eigen::Vector
 
 IkStatus RobotModel::ik(const Pose& target, const Eigen::Ref<const Eigen::VectorXd>& q_seed, const IkOptions& options,
                         RobotData& data, IkResult& result) const {
-  // Validate everything before any solve (STYLE.md 11).
+  // Validate everything before any solve (docs/style.rst 11).
   check_finite(target, "target");
   const Eigen::Matrix3d r = target.block<3, 3>(0, 0);
   if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || r.determinant() < 0.0 ||

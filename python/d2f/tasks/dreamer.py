@@ -1,4 +1,4 @@
-"""The offline "dreamer": the ``sim`` video generator (DESIGN.md, "Offline defaults").
+"""The offline "dreamer": the ``sim`` video generator (docs/design.rst, "Offline defaults").
 
 It performs the instructed task in a *copy* of the scene — a separate Bullet world built from the same
 scene file with the same sampled initial state — with a scripted, visible hand and the robot hidden

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Errors of the d2f engine, in two tiers (STYLE.md 9):
+/// Errors of the d2f engine, in two tiers (docs/style.rst 9):
 /// - a caller's mistake throws `std::invalid_argument` (Python `ValueError`) with a message that quotes
 ///   what arrived and what was expected;
 /// - anything else that fails at run time throws `d2f::Error` (Python `d2f.Error`);

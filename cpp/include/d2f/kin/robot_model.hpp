@@ -4,7 +4,7 @@
 /// joint names and limits, forward kinematics of any link on the chain, the geometric Jacobian of the
 /// tip, Yoshikawa manipulability and a joint-limit-respecting inverse kinematics.
 ///
-/// Conventions (DESIGN.md): SI units; poses are 4×4 homogeneous transforms of a link frame expressed
+/// Conventions (docs/design.rst): SI units; poses are 4×4 homogeneous transforms of a link frame expressed
 /// in the base-link frame; the Jacobian's rows are [v; ω] of the tip origin in base-aligned axes, its
 /// columns follow `joint_names()`.
 
@@ -26,7 +26,7 @@ inline constexpr int kMaxDof = 64;
 
 class RobotModel;
 
-/// How an IK solve ended. A failure is a value, not an exception (STYLE.md 10).
+/// How an IK solve ended. A failure is a value, not an exception (docs/style.rst 10).
 enum class IkStatus {
   kConverged,     ///< position and orientation within tolerance, joints within limits
   kNotConverged,  ///< every attempt (seeded, then random restarts) ran out of iterations or stalled

@@ -15,7 +15,7 @@
 /// the target of the World's effort-limited joint motors. A planar base's x, y and yaw joints are on
 /// the chain, so a floating-base robot moves its base through the same law.
 ///
-/// Model vs workspace (STYLE.md 6): the scene and embodiment are fixed at construction; `reset` builds
+/// Model vs workspace (docs/style.rst 6): the scene and embodiment are fixed at construction; `reset` builds
 /// a fresh World (a new door pose); `step` writes into buffers sized at construction.
 
 #include <d2f/kin/robot_model.hpp>

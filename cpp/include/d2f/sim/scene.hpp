@@ -5,7 +5,7 @@
 /// from YAML (`load_scene_file`, `parse_scene`), checked against the schema (an error names the bad
 /// field by its path, e.g. `bodies[2].mass`), and made concrete for one seed by `sample_scene`.
 ///
-/// Conventions (DESIGN.md): SI units (metres, kilograms, seconds, radians); poses are 4×4 transforms
+/// Conventions (docs/design.rst): SI units (metres, kilograms, seconds, radians); poses are 4×4 transforms
 /// of a local frame in the scene's world frame; the robot's base pose places the robot in that world
 /// (identity in the shipped scenes, so world = robot frame); cameras follow OpenCV (x right, y down,
 /// z forward) and are placed by `T_robot_cam` (camera → robot base).

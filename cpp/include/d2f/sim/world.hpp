@@ -5,7 +5,7 @@
 /// push primitive, RGB-D-segmentation rendering on the CPU, save/restore of the full state and the
 /// task's success test.
 ///
-/// Model vs workspace (STYLE.md 6): the sampled `Scene` is the immutable model; the World owns the
+/// Model vs workspace (docs/style.rst 6): the sampled `Scene` is the immutable model; the World owns the
 /// simulation state and the render buffers. Stepping does not allocate after the first contacts.
 /// Determinism: the physics is single-threaded with a fixed step; the renderer shades half of the rows
 /// on one worker thread of its own (each pixel is computed alone, so the split changes nothing). The
@@ -33,7 +33,7 @@ struct RgbdImage {
   std::vector<std::int32_t> seg;  ///< H×W segmentation id (0 = nothing; see World::segmentation_labels)
 };
 
-/// How a long action (trajectory, gripper, push) ended. Failure is a value (STYLE.md 10).
+/// How a long action (trajectory, gripper, push) ended. Failure is a value (docs/style.rst 10).
 enum class ActionStatus {
   kCompleted,  ///< ran to the end
   kBlocked,    ///< did not start: the pusher's start pose overlaps an object
@@ -243,7 +243,7 @@ class World {
   void render(const Camera& camera, RgbdImage& out) const;
   /// Shows or hides an object in rendered images only (physics is unchanged): a label ("bread",
   /// "oven/door") or a prefix of labels ("robot" for every robot link, "oven" for all its links).
-  /// For views without the robot, as the paper's generated videos have (DESIGN.md, the "dreamer").
+  /// For views without the robot, as the paper's generated videos have (docs/design.rst, the "dreamer").
   /// @throws std::invalid_argument if no label matches.
   void set_visible(const std::string& object, bool visible);
   /// Segmentation id → label ("" for 0, "table", "oven/door", "robot/panda_link3", "pusher").
