@@ -148,7 +148,7 @@ def test_a_part_that_turns_about_another_axis_partway_is_inconsistent():
     P, V, a, o, theta = _door(T=40, final_deg=70.0, noise=0.001)
     clean = fit_articulation(P, V, np.ones(P.shape[1], bool))
     r = axis_consistency(P, V, clean)
-    assert r["consistent"] is True and r["angle_deg"] < 3.0, r
+    assert r["consistent"] is True and r["angle_deg"] < 3.0 and r["offset_mm_per_deg"] < 0.1, r
     # from frame 20 on, the door turns about a hinge tilted 30 deg (the paper's "wrong axis" failure)
     b = axis_angle([0.0, 0.0, 1.0], np.radians(30.0)) @ a
     W = P.copy()
@@ -158,8 +158,26 @@ def test_a_part_that_turns_about_another_axis_partway_is_inconsistent():
     if art.kind == "free":  # one revolute model cannot explain it at all: no joint to follow either way
         return
     r = axis_consistency(W, V, art)
-    assert r["consistent"] is False and r["angle_deg"] > 20.0, r
+    assert r["consistent"] is False and r["angle_deg"] > 20.0 and r["offset_mm_per_deg"] > 0.5, r
     assert "wrong axis" in r["reason"]
+
+
+def test_a_poorly_placed_half_axis_is_not_a_wrong_axis():
+    """A second half that turns little and noisily gets an axis of its own far from the first half's
+    (a clean oven dream's split by 52.5°), while a turn about the first half's axis explains it as well:
+    consistent, judged by the offset, not by the angle."""
+    P, V, a, o, theta = _door(T=40, final_deg=40.0, noise=0.004, seed=1)
+    # the second half: only a patch of 8 neighbouring points stays tracked (its own axis is then
+    # poorly placed: 32° from the first half's here)
+    near = np.argsort(np.linalg.norm(P[0] - P[0, 0], axis=1))[:8]
+    lost = np.ones(P.shape[1], bool)
+    lost[near] = False
+    V[22:, lost] = False
+    P[~V] = np.nan
+    art = fit_articulation(P, V, np.ones(P.shape[1], bool))
+    r = axis_consistency(P, V, art)
+    assert r["angle_deg"] > 12.0, r  # the halves' angle alone would call it a wrong axis
+    assert r["consistent"] is True and r["offset_mm_per_deg"] < 0.5, r
 
 
 def _door_depth_video(theta, a, o, camera, *, width=0.36, height=0.22, thickness=0.012, wall=1.2):

@@ -591,25 +591,48 @@ def _finish(art: Articulation):
                                    * min(1.0, art.trusted.sum() / 6.0), 0.0, 1.0))
 
 
-# The two halves' axes (or directions) may differ by at most AXIS_SPLIT_MAX_DEG. Measured on the oven's
-# dreams (seeds 1000-1008, non-oracle): clean 0.8-6.0°; the wrong_axis dream (a hinge tilted 30° and
-# shifted 5 cm) 24-31°. The distance between the two halves' lines is reported, not judged: a half
-# that turns little places its line poorly (a clean dream's reached 18.9 cm, seed 1008).
+# A hinge: the second half's motion, explained as a turn about the FIRST half's axis instead of its own
+# free rigid fit, may cost at most AXIS_OFFSET_MAX_M of median point error per radian turned (at the
+# second half's largest turn, by its own fit): how far, at the part, the axis it really turns about lies from the first
+# half's. Measured on the oven's dreams (non-oracle, development seeds): clean dreams 1000-1029
+# 0.01-0.27 mm/deg (the halves' own axes differ by 0.7-10° there, and by 52.5° on seed 1023, whose
+# second half turns about the first half's axis as well as about its own: the split angle of a half
+# that turns 9-20° is not a measurement of a wrong axis); wrong_axis dreams (a hinge tilted 30° and
+# shifted 5 cm from the middle on, seeds 1000-1019) 0.74-1.94 mm/deg, except two whose trusted tracks end
+# before the wrong turn begins (0 mm/deg: they cannot be told from their tracks): 18 of 20 refused where
+# the halves' angle (at most 12°) refused 16 and one clean dream. 0.5 mm/deg between.
+AXIS_OFFSET_MAX_M = 0.5e-3 * 180.0 / np.pi   # [m per rad]: 0.5 mm per degree
+# A slide: the two halves' directions may differ by at most AXIS_SPLIT_MAX_DEG (reported for a hinge).
 AXIS_SPLIT_MAX_DEG = 12.0
+# the second half must turn this much (by its own fit) for the offset to be measured [rad]: a wrong
+# axis's second half turned 4.7° on seed 1004 (1.38 mm/deg); the clean dreams' second halves turn 8-26°
+AXIS_OFFSET_MIN_TURN = np.radians(4.0)
+
+
+def _turn_about(X: np.ndarray, Y: np.ndarray, a: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray]:
+    """The turn θ about the line (unit ``a`` through ``p``) that best maps points ``X`` onto ``Y`` (m, 3)
+    (least squares in the plane across the line) and each point's error after it [m]."""
+    x, y = X - p, Y - p
+    xp, yp = x - np.outer(x @ a, a), y - np.outer(y @ a, a)
+    th = float(np.arctan2(np.sum(np.cross(xp, yp) @ a), np.sum(xp * yp)))
+    return th, np.linalg.norm(x @ axis_angle(a, th).T + p - Y, axis=1)
 
 
 def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation, *, tol_m: float = 0.012,
                      min_points: int = 6, seed: int = 0) -> dict:
     """Does the part move about one joint throughout? The trusted frames split in two halves in time;
     each half's motion relative to its own first frame gives an axis (revolute: the common null vector
-    of Rₜ − I and a point on it; prismatic: the mean displacement's direction); the two must agree
-    within `AXIS_SPLIT_MAX_DEG`. The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV), turns the
-    part about another axis partway. Returns {"angle_deg", "distance_m", "consistent", "reason"};
-    ``consistent`` None when a half turns or moves too little to have an axis; the lines' distance
-    is reported only."""
+    of Rₜ − I and a point on it; prismatic: the mean displacement's direction). A slide's two directions
+    must agree within `AXIS_SPLIT_MAX_DEG`; a hinge's second half must be explained by a turn about the
+    first half's axis within `AXIS_OFFSET_MAX_M` of point error per radian beyond its own free rigid fit
+    (the halves' angle and lines' distance are reported: a half turning 10° places its own axis too
+    poorly to judge by). The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV),
+    turns the part about another axis partway. Returns {"angle_deg", "distance_m", "offset_mm_per_deg",
+    "consistent", "reason"}; ``consistent`` None when a half turns or moves too little to be judged."""
     P, V = np.asarray(points, dtype=np.float64), np.asarray(visible, bool)
     frames = np.nonzero(art.trusted)[0]
-    out = {"angle_deg": None, "distance_m": None, "consistent": None, "reason": "too few trusted frames to split"}
+    out = {"angle_deg": None, "distance_m": None, "offset_mm_per_deg": None, "consistent": None,
+           "reason": "too few trusted frames to split"}
     if art.kind not in ("revolute", "prismatic") or len(frames) < 6:
         return out
     # split where the joint has gone half its trusted way (the motion, not the clock, is what is halved),
@@ -654,14 +677,37 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
             axes.append((d / np.linalg.norm(d), c))
     (a1, p1), (a2, p2) = axes
     ang = float(np.degrees(np.arccos(np.clip(abs(a1 @ a2), 0.0, 1.0))))
-    dist = None
-    if art.kind == "revolute":
-        w = p2 - p1
-        dist = float(np.linalg.norm(w - (w @ a1) * a1))
-    ok = ang <= AXIS_SPLIT_MAX_DEG
-    what = "axis" if art.kind == "revolute" else "direction"
-    reason = (f"the part's {what} in the second half of its motion is {ang:.1f}° from the first half's"
-              + (f", its line {100 * dist:.1f} cm away" if dist is not None else "")
-              + (" (consistent)" if ok else f": it turns about the wrong axis (at most {AXIS_SPLIT_MAX_DEG:.0f}°)"))
-    return {"angle_deg": round(ang, 2), "distance_m": None if dist is None else round(dist, 4), "consistent": bool(ok),
-            "reason": reason}
+    if art.kind != "revolute":
+        ok = ang <= AXIS_SPLIT_MAX_DEG
+        reason = (f"the part's direction in the second half of its motion is {ang:.1f}° from the first half's"
+                  + (" (consistent)" if ok else f": it moves along the wrong direction (at most {AXIS_SPLIT_MAX_DEG:.0f}°)"))
+        return {**out, "angle_deg": round(ang, 2), "consistent": bool(ok), "reason": reason}
+    w = p2 - p1
+    dist = float(np.linalg.norm(w - (w @ a1) * a1))
+    # the second half about the first half's axis, at its largest turn, against its free rigid fit
+    h, best = halves[1], None
+    for t in h[1:]:
+        m = np.nonzero(art.part & V[h[0]] & V[t])[0]
+        if len(m) < min_points:
+            continue
+        fit = ransac_rigid(P[h[0], m], P[t, m], tol_m=tol_m, rng=rng)
+        if fit is None or fit[2].sum() < min_points:
+            continue
+        X, Y = P[h[0], m[fit[2]]], P[t, m[fit[2]]]
+        turn = float(np.arccos(np.clip((np.trace(fit[0]) - 1.0) / 2.0, -1.0, 1.0)))  # its own fit's turn
+        _, err = _turn_about(X, Y, a1, p1)
+        free = float(np.median(np.linalg.norm(X @ fit[0].T + fit[1] - Y, axis=1)))
+        if best is None or turn > best[0]:
+            best = (turn, float(np.median(err)) - free)
+    base = {**out, "angle_deg": round(ang, 2), "distance_m": round(dist, 4)}
+    if best is None or best[0] < AXIS_OFFSET_MIN_TURN:
+        turned = 0.0 if best is None else np.degrees(best[0])
+        return {**base, "reason": f"the second half turns only {turned:.1f}°: not judged"}
+    offset = max(0.0, best[1]) / best[0]  # [m per rad]
+    ok = offset <= AXIS_OFFSET_MAX_M
+    per_deg = 1000.0 * offset * np.pi / 180.0
+    reason = (f"the part's second half, turned {np.degrees(best[0]):.1f}° (its own fit), about the first half's axis is off "
+              f"by {per_deg:.2f} mm per degree beyond its own fit (its own axis {ang:.1f}° and {100 * dist:.1f} cm away)"
+              + (" (consistent)" if ok else f": it turns about the wrong axis (at most "
+                 f"{1000.0 * AXIS_OFFSET_MAX_M * np.pi / 180.0:.1f} mm per degree)"))
+    return {**base, "offset_mm_per_deg": round(per_deg, 3), "consistent": bool(ok), "reason": reason}

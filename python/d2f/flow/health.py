@@ -433,10 +433,12 @@ def joint_axis_check(flow, deformable: bool = False) -> HealthCheck:
     rejection; a flow without a revolute model (a slide's direction is too noisy to judge), or of an
     object that moves as a whole (under `ARTICULATED_STILL_SHARE` of its query points still by the
     movable-part filter), is not judged here (ok)."""
-    from d2f.flow.articulation import AXIS_SPLIT_MAX_DEG, axis_consistency
+    from d2f.flow.articulation import AXIS_OFFSET_MAX_M, axis_consistency
+
+    limit = round(1000.0 * AXIS_OFFSET_MAX_M * np.pi / 180.0, 3)  # [mm per degree turned]
 
     if deformable:  # a cloth bends: no rigid part turns about a joint on it
-        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason="not judged: a deformable object")
+        return HealthCheck("ok", None, limit, reason="not judged: a deformable object")
     # over every query point (a run of an articulated task keeps only the movable part visible: its
     # still points are then invisible, not absent)
     movable = np.asarray(flow.movable, bool)
@@ -445,19 +447,19 @@ def joint_axis_check(flow, deformable: bool = False) -> HealthCheck:
         # the object moves as a whole (a can carried, bread lifted: 35-38 % of its queries still, the
         # table and bowl rims its mask takes in) — no part of it turns about a joint; a door's or a
         # drawer's body stays (74-78 % still on the development dreams)
-        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG,
+        return HealthCheck("ok", None, limit,
                            reason=f"not an articulated object ({100 * still:.0f} % of its points stay still, "
                                   f"under {100 * ARTICULATED_STILL_SHARE:.0f} %)")
     art = flow.articulation
     if art is None or art.kind == "free":
         rec = flow.provenance.get("articulation") or {}
         why = rec.get("status") if art is None else art.criterion
-        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"no joint model to judge ({why})")
+        return HealthCheck("ok", None, limit, reason=f"no joint model to judge ({why})")
     if art.kind != "revolute":
         # a slide's direction from the halves of a drawer's short, straight motion varies by 12-21° on
         # clean dreams (development seeds 2, 1000-1005): too noisy to refuse on
-        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"not judged: a {art.kind} joint (only a hinge's axis is)")
+        return HealthCheck("ok", None, limit, reason=f"not judged: a {art.kind} joint (only a hinge's axis is)")
     r = axis_consistency(flow.points, flow.visible, art)
     if r["consistent"] is None:
-        return HealthCheck("ok", None, AXIS_SPLIT_MAX_DEG, reason=f"not judged: {r['reason']}")
-    return HealthCheck("ok" if r["consistent"] else "reject", r["angle_deg"], AXIS_SPLIT_MAX_DEG, reason=r["reason"])
+        return HealthCheck("ok", None, limit, reason=f"not judged: {r['reason']}")
+    return HealthCheck("ok" if r["consistent"] else "reject", r["offset_mm_per_deg"], limit, reason=r["reason"])
