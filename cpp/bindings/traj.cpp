@@ -40,10 +40,10 @@ void bind_traj(py::module_& m) {
 
   py::class_<RigidGraspOptions>(m, "RigidGraspOptions", "Settings of optimize_rigid_grasp; defaults are the paper's.")
       .def(py::init<>())
-      .def_readwrite("w_f", &RigidGraspOptions::w_f, "flow-following weight on the residual; cost w_f^2 sum d^2 (paper: 10)")
-      .def_readwrite("w_r", &RigidGraspOptions::w_r, "reachability weight on the residual; cost w_r^2 C_r (paper: 100)")
-      .def_readwrite("w_s", &RigidGraspOptions::w_s, "pose-smoothness weight on the residual; cost w_s^2 C_s (paper: 1)")
-      .def_readwrite("w_m", &RigidGraspOptions::w_m, "manipulability weight on the residual; cost (w_m / (m + eps))^2 (paper: 0.01)")
+      .def_readwrite("w_f", &RigidGraspOptions::w_f, "flow-following weight (paper: 10)")
+      .def_readwrite("w_r", &RigidGraspOptions::w_r, "reachability weight (paper: 100)")
+      .def_readwrite("w_s", &RigidGraspOptions::w_s, "pose-smoothness weight (paper: 1)")
+      .def_readwrite("w_m", &RigidGraspOptions::w_m, "manipulability weight (paper: 0.01)")
       .def_readwrite("rotation_weight", &RigidGraspOptions::rotation_weight, "rho: weight of theta^2 in C_s")
       .def_readwrite("joint_limit_margin", &RigidGraspOptions::joint_limit_margin, "[rad]")
       .def_property(
@@ -65,7 +65,7 @@ void bind_traj(py::module_& m) {
       .def_readwrite("lm_initial_damping", &RigidGraspOptions::lm_initial_damping,
                      "lm: damping of the first step, relative to diag(J^T J)");
 
-  py::class_<CostTerms>(m, "CostTerms", "Weighted cost terms (w^2 C), summed over steps.")
+  py::class_<CostTerms>(m, "CostTerms", "Weighted cost terms, summed over steps.")
       .def_readonly("flow", &CostTerms::flow)
       .def_readonly("reachability", &CostTerms::reachability)
       .def_readonly("smoothness", &CostTerms::smoothness)

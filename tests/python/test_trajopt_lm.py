@@ -6,7 +6,6 @@ RobotModel (the GIL is released in the solve) against the serial results."""
 from __future__ import annotations
 
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -82,25 +81,3 @@ def test_two_threads_on_one_robot_model_plan_as_serial(panda, algorithm):
         t.join()
     for k in range(2):
         np.testing.assert_array_equal(out[k], serial[k])
-
-
-PYROKI_REF = Path(__file__).resolve().parents[2].parent / "shared" / "bench" / "pyroki_ref"
-
-
-def test_the_default_planner_reaches_pyroki_on_its_reference_problem(panda):
-    """Issue 33: on the problem PyRoki was measured on, with the paper's weights, PyRoki's solution
-    (q_paper) leaves the visible points 0.026 mm from their targets; d2f's default did 0.57 mm while its
-    weights multiplied the costs (w·C, C_m = 1/(m+ε)) instead of the residuals as PyRoki does. Now the
-    default reaches ≤ 0.1 mm, and its cost at its solution is at most its cost at q_paper."""
-    if not (PYROKI_REF / "problem.npz").exists():
-        pytest.skip(f"{PYROKI_REF} is absent")
-    with np.load(PYROKI_REF / "problem.npz") as z:
-        p = (z["q0"], np.ascontiguousarray(z["points_ee"]), z["P_ds"], z["V_ds"])
-    with np.load(PYROKI_REF / "reference_solutions.npz") as z:
-        q_paper = z["q_paper"].astype(np.float64)
-    r = plan.optimize_rigid_grasp(panda, *p)
-    assert r.status == plan.RigidGraspStatus.converged, r.message
-    mean_error = float(np.nanmean(r.mean_point_error))
-    assert mean_error <= 1e-4, f"{mean_error * 1e3:.3f} mm"
-    obj = _core.RigidGraspObjective(panda, *p)
-    assert r.cost.total <= obj.evaluate(q_paper.ravel())[0]

@@ -1,15 +1,14 @@
 // The rigid-grasp flow-tracking cost (paper appendix "Real World Planning Details") as a nonlinear
 // least-squares problem, and a structured Levenberg–Marquardt solver for it (issue 19).
 //
-// Residuals, per step t (cost = Σ r²; each term's weight scales its residual, as in the paper's
-// PyRoki/jaxls implementation — issue 33):
-//   flow            w_f (R_t p_i + p_t − y_i)                  per visible point i (3 each)
-//   workspace hinge w_r (p_t,k − bound_k)                       per axis k outside the TCP box
-//   smoothness      w_s [p_t − p_{t−1}; √ρ φ_t], φ_t = log(R_t R_{t−1}ᵀ)
-//   joint hinge     w_r (q_t,j − bound_j)                       per joint outside [lower+margin, upper−margin]
-//   manipulability  w_m / (m(q_t) + ε)
+// Residuals, per step t (cost = Σ r²; each term's weight enters as its square root):
+//   flow            √w_f (R_t p_i + p_t − y_i)                 per visible point i (3 each)
+//   workspace hinge √w_r (p_t,k − bound_k)                      per axis k outside the TCP box
+//   smoothness      √w_s [p_t − p_{t−1}; √ρ φ_t], φ_t = log(R_t R_{t−1}ᵀ)
+//   joint hinge     √w_r (q_t,j − bound_j)                      per joint outside [lower+margin, upper−margin]
+//   manipulability  √(w_m / (m(q_t) + ε))
 // In the TCP twist δ = (δp, δω) (base-aligned, as the geometric Jacobian's rows), the flow residual
-// moves by w_f (δp − [a_i]× δω), a_i = R_t p_i; its Gauss–Newton block Σ_i A_iᵀA_i =
+// moves by √w_f (δp − [a_i]× δω), a_i = R_t p_i; its Gauss–Newton block Σ_i A_iᵀA_i =
 // [[m I, −[s]×], [[s]×, (Σ‖p_i‖²) I − R (Σ p_i p_iᵀ) Rᵀ]], s = R Σ p_i, comes from per-step moments
 // in O(1) — the same normal equations as stacking the 3·m point residuals, without forming them. The
 // smoothness residual moves by √ρ (J_l⁻¹(φ) δω_t − J_r⁻¹(φ) δω_{t−1}) (the SO(3) inverse left/right
@@ -77,7 +76,7 @@ double linearize(RigidGraspObjective::Impl& w, const double* x, BlockTridiagonal
   Matrix6d wt, coupling;
   Vector6d gt;
   Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxDof> wj(6, dof);
-  const double wf2 = o.w_f * o.w_f, wr2 = o.w_r * o.w_r, ws2 = o.w_s * o.w_s, sqrt_rho = std::sqrt(o.rotation_weight);
+  const double sw_s = std::sqrt(o.w_s), sqrt_rho = std::sqrt(o.rotation_weight);
   // W and the twist gradient of step t collect the flow, the workspace hinge, and the smoothness
   // residuals of both pairs the step is in; the pair (t, t−1) also gives the coupling block.
   std::vector<Matrix6d>& w_twist = w.lm_w;
@@ -95,16 +94,16 @@ double linearize(RigidGraspObjective::Impl& w, const double* x, BlockTridiagonal
     if (o.w_f > 0.0 && mo.count > 0) {
       const Eigen::Vector3d rsp = r * mo.sum_p;
       const Eigen::Matrix3d mm = r * mo.m.transpose();
-      c.flow += wf2 * (mo.c + mo.count * p.squaredNorm() + 2.0 * p.dot(rsp) - 2.0 * mm.trace() - 2.0 * p.dot(mo.sum_y));
-      gt.head<3>() += wf2 * (mo.count * p + rsp - mo.sum_y);
+      c.flow += o.w_f * (mo.c + mo.count * p.squaredNorm() + 2.0 * p.dot(rsp) - 2.0 * mm.trace() - 2.0 * p.dot(mo.sum_y));
+      gt.head<3>() += o.w_f * (mo.count * p + rsp - mo.sum_y);
       const Eigen::Vector3d vee(mm(1, 2) - mm(2, 1), mm(2, 0) - mm(0, 2), mm(0, 1) - mm(1, 0));
-      gt.tail<3>() += wf2 * (rsp.cross(p) - vee);
+      gt.tail<3>() += o.w_f * (rsp.cross(p) - vee);
       const Eigen::Matrix3d s = skew(rsp);
-      wt.topLeftCorner<3, 3>().diagonal().array() += wf2 * mo.count;
-      wt.topRightCorner<3, 3>() -= wf2 * s;
-      wt.bottomLeftCorner<3, 3>() += wf2 * s;
+      wt.topLeftCorner<3, 3>().diagonal().array() += o.w_f * mo.count;
+      wt.topRightCorner<3, 3>() -= o.w_f * s;
+      wt.bottomLeftCorner<3, 3>() += o.w_f * s;
       wt.bottomRightCorner<3, 3>() +=
-          wf2 * (mo.pp.trace() * Eigen::Matrix3d::Identity() - r * mo.pp * r.transpose());
+          o.w_f * (mo.pp.trace() * Eigen::Matrix3d::Identity() - r * mo.pp * r.transpose());
     }
     if (o.w_r > 0.0) {
       for (int k = 0; k < 3; ++k) {
@@ -113,31 +112,31 @@ double linearize(RigidGraspObjective::Impl& w, const double* x, BlockTridiagonal
                                                            : p[k];
         if (bound == p[k]) continue;
         const double d = p[k] - bound;
-        c.reachability += wr2 * d * d;
-        gt[k] += wr2 * d;
-        wt(k, k) += wr2;
+        c.reachability += o.w_r * d * d;
+        gt[k] += o.w_r * d;
+        wt(k, k) += o.w_r;
       }
     }
     if (o.w_s > 0.0) {
       const kin::Pose& prev = t == 0 ? w.pose0 : w.poses[t - 1];
       const Eigen::Vector3d dp = p - prev.block<3, 1>(0, 3);
       const Eigen::Vector3d phi = log_relative(w.poses[t], prev);
-      c.smoothness += ws2 * (dp.squaredNorm() + o.rotation_weight * phi.squaredNorm());
-      // r_s = w_s [dp; √ρ φ]; ∂r_s/∂δ_t = w_s A, ∂r_s/∂δ_{t−1} = −w_s B, A = diag(I, √ρ J_l⁻¹),
+      c.smoothness += o.w_s * (dp.squaredNorm() + o.rotation_weight * phi.squaredNorm());
+      // r_s = √w_s [dp; √ρ φ]; ∂r_s/∂δ_t = √w_s A, ∂r_s/∂δ_{t−1} = −√w_s B, A = diag(I, √ρ J_l⁻¹),
       // B = diag(I, √ρ J_r⁻¹).
       Matrix6d a = Matrix6d::Identity(), b = Matrix6d::Identity();
       const Eigen::Matrix3d jl = inverse_left_jacobian(phi);
       a.bottomRightCorner<3, 3>() = sqrt_rho * jl;
       b.bottomRightCorner<3, 3>() = sqrt_rho * jl.transpose();  // J_r⁻¹(φ) = J_l⁻¹(−φ) = J_l⁻¹(φ)ᵀ
       Vector6d rs;
-      rs.head<3>() = o.w_s * dp;
-      rs.tail<3>() = o.w_s * sqrt_rho * phi;
-      wt.noalias() += ws2 * a.transpose() * a;
-      gt.noalias() += o.w_s * a.transpose() * rs;
+      rs.head<3>() = sw_s * dp;
+      rs.tail<3>() = sw_s * sqrt_rho * phi;
+      wt.noalias() += o.w_s * a.transpose() * a;
+      gt.noalias() += sw_s * a.transpose() * rs;
       if (t > 0) {
-        w_twist[t - 1].noalias() += ws2 * b.transpose() * b;
-        g_twist[t - 1].noalias() -= o.w_s * b.transpose() * rs;
-        coupling.noalias() = -ws2 * a.transpose() * b;
+        w_twist[t - 1].noalias() += o.w_s * b.transpose() * b;
+        g_twist[t - 1].noalias() -= sw_s * b.transpose() * rs;
+        coupling.noalias() = -o.w_s * a.transpose() * b;
         // H_{t,t−1} = J_tᵀ C J_{t−1}.
         wj.noalias() = coupling * w.jacs[t - 1];
         hess.lower(t).noalias() = w.jacs[t].transpose() * wj;
@@ -160,9 +159,9 @@ double linearize(RigidGraspObjective::Impl& w, const double* x, BlockTridiagonal
         if (q < w.hinge_lower[j]) d = q - w.hinge_lower[j];
         if (q > w.hinge_upper[j]) d = q - w.hinge_upper[j];
         if (d == 0.0) continue;
-        c.reachability += wr2 * d * d;
-        grad[t * dof + j] += wr2 * d;
-        hess.diagonal(t)(j, j) += wr2;
+        c.reachability += o.w_r * d * d;
+        grad[t * dof + j] += o.w_r * d;
+        hess.diagonal(t)(j, j) += o.w_r;
       }
     }
   }
@@ -173,10 +172,10 @@ double linearize(RigidGraspObjective::Impl& w, const double* x, BlockTridiagonal
       const double m = o.manipulability == ManipulabilityKind::kTranslational ? w.manipulability<3>(w.jacs[t], dm)
                                                                              : w.manipulability<6>(w.jacs[t], dm);
       const double inv = 1.0 / (m + o.manipulability_epsilon);
-      const double rm = o.w_m * inv;
-      c.manipulability += rm * rm;
-      // ∂r_m/∂q = −w_m (m + ε)⁻² ∂m/∂q.
-      const double scale = -rm * inv;
+      const double rm = std::sqrt(o.w_m * inv);
+      c.manipulability += o.w_m * inv;
+      // ∂r_m/∂q = −½ √w_m (m + ε)^(−3/2) ∂m/∂q.
+      const double scale = -0.5 * rm * inv;
       for (int k = 0; k < dof; ++k) dr[k] = scale * dm[k];
       hess.diagonal(t).noalias() += dr * dr.transpose();
       grad.segment(t * dof, dof) += rm * dr;
@@ -200,7 +199,7 @@ void RigidGraspObjective::residuals(const double* x, Eigen::VectorXd& r, Eigen::
   r.setZero(residual_count());
   if (jacobian != nullptr) jacobian->setZero(r.size(), nv);
   for (int t = 0; t < h; ++t) w.robot.fk_jacobian(Eigen::Map<const Eigen::VectorXd>(x + t * dof, dof), w.poses[t], w.jacs[t]);
-  const double w_f = o.w_f, w_r = o.w_r, w_s = o.w_s, sqrt_rho = std::sqrt(o.rotation_weight);
+  const double sw_f = std::sqrt(o.w_f), sw_r = std::sqrt(o.w_r), sw_s = std::sqrt(o.w_s), sqrt_rho = std::sqrt(o.rotation_weight);
   int row = 0;
   Eigen::Matrix<double, 3, 6> a;
   for (int t = 0; t < h; ++t) {
@@ -210,10 +209,10 @@ void RigidGraspObjective::residuals(const double* x, Eigen::VectorXd& r, Eigen::
     for (int i = 0; i < w.n; ++i) {  // flow
       if (!w.visible(t, i)) continue;
       const Eigen::Vector3d ai = rot * w.points.row(i).transpose();
-      r.segment<3>(row) = w_f * (ai + p - w.target.row(t * w.n + i).transpose());
+      r.segment<3>(row) = sw_f * (ai + p - w.target.row(t * w.n + i).transpose());
       if (jacobian != nullptr) {
         a << Eigen::Matrix3d::Identity(), -skew(ai);
-        (*jacobian)(Eigen::seqN(row, 3), cols(t)) = w_f * a * w.jacs[t];
+        (*jacobian)(Eigen::seqN(row, 3), cols(t)) = sw_f * a * w.jacs[t];
       }
       row += 3;
     }
@@ -221,21 +220,21 @@ void RigidGraspObjective::residuals(const double* x, Eigen::VectorXd& r, Eigen::
       const double bound = p[k] < o.workspace_lower[k] ? o.workspace_lower[k]
                            : p[k] > o.workspace_upper[k] ? o.workspace_upper[k]
                                                          : p[k];
-      r[row] = w_r * (p[k] - bound);
-      if (jacobian != nullptr && bound != p[k]) (*jacobian)(row, cols(t)) = w_r * w.jacs[t].row(k);
+      r[row] = sw_r * (p[k] - bound);
+      if (jacobian != nullptr && bound != p[k]) (*jacobian)(row, cols(t)) = sw_r * w.jacs[t].row(k);
     }
     {  // smoothness
       const kin::Pose& prev = t == 0 ? w.pose0 : w.poses[t - 1];
       const Eigen::Vector3d phi = log_relative(w.poses[t], prev);
-      r.segment<3>(row) = w_s * (p - prev.block<3, 1>(0, 3));
-      r.segment<3>(row + 3) = w_s * sqrt_rho * phi;
+      r.segment<3>(row) = sw_s * (p - prev.block<3, 1>(0, 3));
+      r.segment<3>(row + 3) = sw_s * sqrt_rho * phi;
       if (jacobian != nullptr) {
         const Eigen::Matrix3d jl = inverse_left_jacobian(phi);
-        (*jacobian)(Eigen::seqN(row, 3), cols(t)) = w_s * w.jacs[t].topRows<3>();
-        (*jacobian)(Eigen::seqN(row + 3, 3), cols(t)) = w_s * sqrt_rho * jl * w.jacs[t].bottomRows<3>();
+        (*jacobian)(Eigen::seqN(row, 3), cols(t)) = sw_s * w.jacs[t].topRows<3>();
+        (*jacobian)(Eigen::seqN(row + 3, 3), cols(t)) = sw_s * sqrt_rho * jl * w.jacs[t].bottomRows<3>();
         if (t > 0) {
-          (*jacobian)(Eigen::seqN(row, 3), cols(t - 1)) = -w_s * w.jacs[t - 1].topRows<3>();
-          (*jacobian)(Eigen::seqN(row + 3, 3), cols(t - 1)) = -w_s * sqrt_rho * jl.transpose() * w.jacs[t - 1].bottomRows<3>();
+          (*jacobian)(Eigen::seqN(row, 3), cols(t - 1)) = -sw_s * w.jacs[t - 1].topRows<3>();
+          (*jacobian)(Eigen::seqN(row + 3, 3), cols(t - 1)) = -sw_s * sqrt_rho * jl.transpose() * w.jacs[t - 1].bottomRows<3>();
         }
       }
       row += 6;
@@ -245,17 +244,17 @@ void RigidGraspObjective::residuals(const double* x, Eigen::VectorXd& r, Eigen::
       double d = 0.0;
       if (q < w.hinge_lower[j]) d = q - w.hinge_lower[j];
       if (q > w.hinge_upper[j]) d = q - w.hinge_upper[j];
-      r[row] = w_r * d;
-      if (jacobian != nullptr && d != 0.0) (*jacobian)(row, t * dof + j) = w_r;
+      r[row] = sw_r * d;
+      if (jacobian != nullptr && d != 0.0) (*jacobian)(row, t * dof + j) = sw_r;
     }
     {  // manipulability
       double dm[kMaxDof];
       const double m = o.manipulability == ManipulabilityKind::kTranslational ? w.manipulability<3>(w.jacs[t], dm)
                                                                              : w.manipulability<6>(w.jacs[t], dm);
       const double inv = 1.0 / (m + o.manipulability_epsilon);
-      r[row] = o.w_m * inv;
+      r[row] = std::sqrt(o.w_m * inv);
       if (jacobian != nullptr) {
-        for (int k = 0; k < dof; ++k) (*jacobian)(row, t * dof + k) = -r[row] * inv * dm[k];
+        for (int k = 0; k < dof; ++k) (*jacobian)(row, t * dof + k) = -0.5 * r[row] * inv * dm[k];
       }
       ++row;
     }

@@ -80,16 +80,13 @@ struct RigidGraspObjective::Impl {
     return m;
   }
 
-  // The cost Σ_terms ‖w·r‖²: each weight scales its term's residual (paper appendix, as its PyRoki/jaxls
-  // implementation applies w_f, w_r, w_s, w_m), so a term's cost carries the weight squared.
   double evaluate(const double* x, double* grad, CostTerms* terms) {
     CostTerms c;
-    const double wf2 = opt.w_f * opt.w_f, wr2 = opt.w_r * opt.w_r, ws2 = opt.w_s * opt.w_s, wm2 = opt.w_m * opt.w_m;
     for (int t = 0; t < h; ++t) {
       robot.fk_jacobian(Eigen::Map<const Eigen::VectorXd>(x + t * dof, dof), poses[t], jacs[t]);
       twist_grad[t].setZero();
     }
-    // Task: w_f² Σ_visible ‖R p_i + p − y_i‖², from the per-step moments (exact, O(1) per step):
+    // Task: w_f Σ_visible ‖R p_i + p − y_i‖², from the per-step moments (exact, O(1) per step):
     //   Σ‖r_i‖² = c + m‖p‖² + 2 p·(R S_p) − 2 tr(Rᵀ M) − 2 p·S_y,
     //   ∂/∂δp = 2 Σ r_i = 2 (m p + R S_p − S_y),
     //   ∂/∂δω = 2 Σ (R p_i) × r_i = 2 ((R S_p) × p − vee(R Mᵀ)), vee(W) = Σ a_i × b_i for W = Σ a_i b_iᵀ.
@@ -102,10 +99,10 @@ struct RigidGraspObjective::Impl {
         const Eigen::Vector3d rsp = r * mo.sum_p;
         const Eigen::Matrix3d w = r * mo.m.transpose();
         const double sum = mo.c + mo.count * p.squaredNorm() + 2.0 * p.dot(rsp) - 2.0 * w.trace() - 2.0 * p.dot(mo.sum_y);
-        c.flow += wf2 * sum;
-        twist_grad[t].head<3>() += 2.0 * wf2 * (mo.count * p + rsp - mo.sum_y);
+        c.flow += opt.w_f * sum;
+        twist_grad[t].head<3>() += 2.0 * opt.w_f * (mo.count * p + rsp - mo.sum_y);
         const Eigen::Vector3d vee(w(1, 2) - w(2, 1), w(2, 0) - w(0, 2), w(0, 1) - w(1, 0));
-        twist_grad[t].tail<3>() += 2.0 * wf2 * (rsp.cross(p) - vee);
+        twist_grad[t].tail<3>() += 2.0 * opt.w_f * (rsp.cross(p) - vee);
       }
     }
     // Reachability, workspace part: squared hinge on the TCP position.
@@ -115,17 +112,17 @@ struct RigidGraspObjective::Impl {
           const double pk = poses[t](k, 3);
           if (pk < opt.workspace_lower[k]) {
             const double d = opt.workspace_lower[k] - pk;
-            c.reachability += wr2 * d * d;
-            twist_grad[t][k] -= 2.0 * wr2 * d;
+            c.reachability += opt.w_r * d * d;
+            twist_grad[t][k] -= 2.0 * opt.w_r * d;
           } else if (pk > opt.workspace_upper[k]) {
             const double d = pk - opt.workspace_upper[k];
-            c.reachability += wr2 * d * d;
-            twist_grad[t][k] += 2.0 * wr2 * d;
+            c.reachability += opt.w_r * d * d;
+            twist_grad[t][k] += 2.0 * opt.w_r * d;
           }
         }
       }
     }
-    // Smoothness: w_s² (‖p_t − p_{t−1}‖² + ρ θ²), θ the angle of R_t R_{t−1}ᵀ. With φ = log(R_t R_{t−1}ᵀ),
+    // Smoothness: w_s (‖p_t − p_{t−1}‖² + ρ θ²), θ the angle of R_t R_{t−1}ᵀ. With φ = log(R_t R_{t−1}ᵀ),
     // ∂θ²/∂δω_t = 2φ and ∂θ²/∂δω_{t−1} = −2φ (φ is fixed by the left Jacobian of SO(3)).
     if (opt.w_s > 0.0) {
       for (int t = 0; t < h; ++t) {
@@ -134,10 +131,10 @@ struct RigidGraspObjective::Impl {
         const Eigen::Matrix3d r_rel = poses[t].block<3, 3>(0, 0) * prev.block<3, 3>(0, 0).transpose();
         const Eigen::AngleAxisd aa(r_rel);
         const Eigen::Vector3d phi = aa.axis() * aa.angle();
-        c.smoothness += ws2 * (dp.squaredNorm() + opt.rotation_weight * phi.squaredNorm());
+        c.smoothness += opt.w_s * (dp.squaredNorm() + opt.rotation_weight * phi.squaredNorm());
         Vector6d g;
-        g.head<3>() = 2.0 * ws2 * dp;
-        g.tail<3>() = 2.0 * ws2 * opt.rotation_weight * phi;
+        g.head<3>() = 2.0 * opt.w_s * dp;
+        g.tail<3>() = 2.0 * opt.w_s * opt.rotation_weight * phi;
         twist_grad[t] += g;
         if (t > 0) twist_grad[t - 1] -= g;
       }
@@ -156,13 +153,13 @@ struct RigidGraspObjective::Impl {
           if (q < hinge_lower[j]) d = q - hinge_lower[j];
           if (q > hinge_upper[j]) d = q - hinge_upper[j];
           if (d != 0.0) {
-            c.reachability += wr2 * d * d;
-            if (grad != nullptr) grad[t * dof + j] += 2.0 * wr2 * d;
+            c.reachability += opt.w_r * d * d;
+            if (grad != nullptr) grad[t * dof + j] += 2.0 * opt.w_r * d;
           }
         }
       }
     }
-    // Manipulability: (w_m / (m + ε))², ∂/∂q = −2 w_m² (m + ε)⁻³ ∂m/∂q.
+    // Manipulability: w_m / (m + ε).
     if (opt.w_m > 0.0) {
       double dm[kin_max_dof];
       for (int t = 0; t < h; ++t) {
@@ -170,9 +167,9 @@ struct RigidGraspObjective::Impl {
         const double m = opt.manipulability == ManipulabilityKind::kTranslational ? manipulability<3>(jacs[t], dm_ptr)
                                                                                  : manipulability<6>(jacs[t], dm_ptr);
         const double inv = 1.0 / (m + opt.manipulability_epsilon);
-        c.manipulability += wm2 * inv * inv;
+        c.manipulability += opt.w_m * inv;
         if (grad != nullptr) {
-          for (int k = 0; k < dof; ++k) grad[t * dof + k] -= 2.0 * wm2 * inv * inv * inv * dm[k];
+          for (int k = 0; k < dof; ++k) grad[t * dof + k] -= opt.w_m * inv * inv * dm[k];
         }
       }
     }

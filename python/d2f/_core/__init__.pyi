@@ -590,7 +590,7 @@ class RigidGraspOptions:
     @property
     def w_f(self) -> float:
         """
-        flow-following weight on the residual; cost w_f^2 sum d^2 (paper: 10)
+        flow-following weight (paper: 10)
         """
     @w_f.setter
     def w_f(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -598,7 +598,7 @@ class RigidGraspOptions:
     @property
     def w_m(self) -> float:
         """
-        manipulability weight on the residual; cost (w_m / (m + eps))^2 (paper: 0.01)
+        manipulability weight (paper: 0.01)
         """
     @w_m.setter
     def w_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -606,7 +606,7 @@ class RigidGraspOptions:
     @property
     def w_r(self) -> float:
         """
-        reachability weight on the residual; cost w_r^2 C_r (paper: 100)
+        reachability weight (paper: 100)
         """
     @w_r.setter
     def w_r(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -614,7 +614,7 @@ class RigidGraspOptions:
     @property
     def w_s(self) -> float:
         """
-        pose-smoothness weight on the residual; cost w_s^2 C_s (paper: 1)
+        pose-smoothness weight (paper: 1)
         """
     @w_s.setter
     def w_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -643,7 +643,7 @@ class RigidGraspOptions:
         ...
 class CostTerms:
     """
-    Weighted cost terms (w^2 C), summed over steps.
+    Weighted cost terms, summed over steps.
     """
     @property
     def flow(self) -> float:

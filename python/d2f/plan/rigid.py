@@ -22,8 +22,7 @@ def optimize_rigid_grasp(robot, q0, points_tcp, target, visible, **options) -> _
 
     ``points_tcp`` (n, 3) [m] in the TCP frame; ``target`` (H, n, 3) [m] in the robot frame;
     ``visible`` (H, n) bool. Keyword options are the fields of `RigidGraspOptions` (``w_f=10, w_r=100,
-    w_s=1, w_m=0.01`` as in the paper, each scaling its term's residual as PyRoki does, so a term costs
-    w²·C; ``algorithm="lm"`` (the default: the structured Levenberg–Marquardt) or
+    w_s=1, w_m=0.01`` as in the paper; ``algorithm="lm"`` (the default: the structured Levenberg–Marquardt) or
     an NLopt one — ``"lbfgs"``, ``"slsqp"``, …; ``max_evaluations``, …).
     Raises ValueError on invalid input; other outcomes are the result's ``status``.
     """

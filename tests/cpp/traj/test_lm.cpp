@@ -167,7 +167,7 @@ TEST(BlockTridiagonal, IndefiniteIsReportedAndSizesAreChecked) {
   EXPECT_THROW(BlockTridiagonal(4, BlockTridiagonal::kMaxBlock + 1), std::invalid_argument);
 }
 
-// LM reaches at least L-BFGS's cost on the same problem, within limits.
+// LM reaches at least L-BFGS's cost on the same problem, in far fewer evaluations, within limits.
 class LmAgainstLbfgs : public ::testing::TestWithParam<traj::Initialisation> {};
 
 TEST_P(LmAgainstLbfgs, ReachesTheSameOptimum) {
@@ -182,10 +182,7 @@ TEST_P(LmAgainstLbfgs, ReachesTheSameOptimum) {
     const auto lm = traj::optimize_rigid_grasp(m, s.q0, s.points_tcp, s.target, s.visible, o);
     ASSERT_EQ(lm.status, traj::RigidGraspStatus::kConverged) << lm.message;
     EXPECT_LE(lm.cost.total(), lbfgs.cost.total() * (1.0 + 1e-4)) << "seed " << seed;
-    // Not fewer evaluations than L-BFGS any more (issue 33): with the weights on the residuals the
-    // cost is mostly the manipulability term, whose small relative changes stop L-BFGS (ftol_rel)
-    // after 2–32 evaluations at a cost no lower than LM's.
-    EXPECT_LE(lm.iterations, 60) << lm.iterations << " vs " << lbfgs.iterations;
+    EXPECT_LT(lm.iterations, lbfgs.iterations / 5) << lm.iterations << " vs " << lbfgs.iterations;
     double mean = 0.0;
     for (int t = 0; t < 64; ++t) mean += lm.mean_point_error[t] / 64;
     EXPECT_LE(mean, 1e-4) << "seed " << seed;  // ≤ 0.1 mm

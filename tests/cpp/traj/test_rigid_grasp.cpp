@@ -4,8 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
-
 #include <cmath>
 #include <random>
 
@@ -97,49 +95,6 @@ TEST_P(Recovery, KnownTrajectoryFromQ0Alone) {
 
 INSTANTIATE_TEST_SUITE_P(Init, Recovery,
                          ::testing::Values(traj::Initialisation::kRigidIk, traj::Initialisation::kHold));
-
-// Each weight scales its term's residual, as PyRoki (the paper's implementation) applies the paper's
-// weights (issue 33): a term costs w² C, and C_m = 1 / (m + ε)². Read as cost factors (w·C, C_m =
-// 1 / (m + ε)), the numbers 10 and 0.01 left the reference problem's points 0.57 mm off, not 0.026 mm.
-TEST(RigidGrasp, WeightsScaleTheResiduals) {
-  const kin::RobotModel m = test::panda();
-  const Synthetic s = make_synthetic(m, 2, 3, 0.0, 4);
-  const Eigen::VectorXd q1 = s.q0 + Eigen::VectorXd::Constant(7, 0.05);
-  Eigen::VectorXd x(14);
-  x << q1, q1;
-  const kin::Pose pose0 = m.fk(s.q0), pose1 = m.fk(q1);
-  // Targets 2 mm beside the points where q1 holds them, at both steps.
-  PointRows target(6, 3);
-  const Eigen::Vector3d off(0.002, 0.0, 0.0);
-  for (int t = 0; t < 2; ++t) {
-    for (int i = 0; i < 3; ++i) {
-      target.row(t * 3 + i) =
-          (pose1.block<3, 3>(0, 0) * s.points_tcp.row(i).transpose() + pose1.block<3, 1>(0, 3) + off).transpose();
-    }
-  }
-  auto only = [&](double RigidGraspOptions::*weight, double value) {
-    RigidGraspOptions o;
-    o.w_f = o.w_r = o.w_s = o.w_m = 0.0;
-    o.*weight = value;
-    o.rotation_weight = 0.5;
-    traj::RigidGraspObjective obj(m, s.q0, s.points_tcp, target, s.visible, o);
-    traj::CostTerms terms;
-    const double total = obj.evaluate(x.data(), nullptr, &terms);
-    EXPECT_NEAR(total, terms.total(), 1e-15);
-    return total;
-  };
-  EXPECT_NEAR(only(&RigidGraspOptions::w_f, 10.0), 100.0 * 6 * off.squaredNorm(), 1e-12);
-  const double eps = RigidGraspOptions{}.manipulability_epsilon;
-  const double inv = 1.0 / (m.manipulability_translational(q1) + eps);
-  EXPECT_NEAR(only(&RigidGraspOptions::w_m, 0.01), 2 * 1e-4 * inv * inv, 1e-12);
-  // Smoothness: only the pair (q0, step 1) moves; the two steps are equal.
-  const Eigen::AngleAxisd turn(Eigen::Matrix3d(pose1.block<3, 3>(0, 0) * pose0.block<3, 3>(0, 0).transpose()));
-  const double c_s = (pose1.block<3, 1>(0, 3) - pose0.block<3, 1>(0, 3)).squaredNorm() + 0.5 * turn.angle() * turn.angle();
-  EXPECT_NEAR(only(&RigidGraspOptions::w_s, 2.0), 4.0 * c_s, 1e-12);
-  // Reachability: one joint 0.1 rad past its upper limit at both steps.
-  x[3] = x[10] = m.upper()[3] + 0.1;
-  EXPECT_NEAR(only(&RigidGraspOptions::w_r, 100.0), 1e4 * 2 * 0.01, 1e-9);
-}
 
 TEST(RigidGrasp, StepWithNoVisiblePointAddsNoTaskCost) {
   const kin::RobotModel m = test::panda();

@@ -4,17 +4,13 @@
 /// "Real-World Domain" and appendix "Real World Planning Details").
 ///
 /// Once the robot holds the object, its n points are fixed in the TCP frame: x̂_t[i] = T_tcp(q_t)·p_i.
-/// Variables q_1..q_H (q_0 given). Each weight scales its term's residual, as the paper's
-/// implementation (PyRoki, a jaxls least-squares problem) applies the paper's weights, so the cost is
-///   Σ_t  w_f² Σ_{i visible at t} ‖x̂_t[i] − P̃_t[i]‖²  +  w_r² C_r(q_t)  +  w_s² C_s(q_t, q_{t−1})  +  w_m² C_m(q_t)
-/// with, as in the paper, w_f = 10, w_r = 100, w_s = 1, w_m = 0.01 (issue 33: read as cost factors,
-/// w·C, these numbers leave the points 0.57 mm from PyRoki's 0.026 mm on the reference problem):
+/// Variables q_1..q_H (q_0 given). The cost is
+///   Σ_t  w_f Σ_{i visible at t} ‖x̂_t[i] − P̃_t[i]‖²  +  w_r C_r(q_t)  +  w_s C_s(q_t, q_{t−1})  +  w_m C_m(q_t)
+/// with, as in the paper, w_f = 10, w_r = 100, w_s = 1, w_m = 0.01:
 /// - C_r: squared hinge on the joint limits (shrunk by `joint_limit_margin`) and on an optional TCP
 ///   workspace box;
-/// - C_s: ‖p_t − p_{t−1}‖² + ρ·θ(R_t R_{t−1}ᵀ)², the distance between consecutive TCP poses (q_0's
-///   pose before step 1); PyRoki's ‖log(T_{t−1}⁻¹ T_t)‖² differs from it by < 1 % on the reference problem;
-/// - C_m: 1 / (m(q_t) + ε)², m the Yoshikawa manipulability of the tip (translational by default), the
-///   square of PyRoki's residual 1 / (m + 10⁻⁶) (ε = 10⁻³ here: it bounds the cost at a singularity).
+/// - C_s: ‖p_t − p_{t−1}‖² + ρ·θ(R_t R_{t−1}ᵀ)², the distance between consecutive TCP poses;
+/// - C_m: 1 / (m(q_t) + ε), m the Yoshikawa manipulability of the tip (translational by default).
 /// A step with no visible point adds no task cost. Gradients are analytic (KDL Jacobians and the
 /// kinematic Hessian of the geometric Jacobian). Two solvers: a gradient-based local NLopt algorithm
 /// (general purpose), and a Levenberg–Marquardt solver on the cost written as residuals, whose
@@ -52,10 +48,10 @@ enum class ManipulabilityKind { kTranslational, kFull };
 
 /// Settings of `optimize_rigid_grasp`; defaults are the paper's.
 struct RigidGraspOptions {
-  double w_f = 10.0;    ///< flow-following weight on the residual, cost w_f² (paper appendix: w_f = 10)
-  double w_r = 100.0;   ///< reachability weight on the residual, cost w_r² (paper: w_r = 100)
-  double w_s = 1.0;     ///< pose-smoothness weight on the residual, cost w_s² (paper: w_s = 1)
-  double w_m = 0.01;    ///< manipulability weight on the residual, cost w_m² (paper: w_m = 0.01)
+  double w_f = 10.0;    ///< flow-following weight (paper appendix: w_f = 10)
+  double w_r = 100.0;   ///< reachability weight (paper: w_r = 100)
+  double w_s = 1.0;     ///< pose-smoothness weight (paper: w_s = 1)
+  double w_m = 0.01;    ///< manipulability weight (paper: w_m = 0.01)
   double rotation_weight = 1.0;          ///< ρ in C_s: [m²/rad²] weight of the squared angle
   double joint_limit_margin = 0.0;       ///< [rad] C_r's hinge starts this far inside the limits, ≥ 0
   Eigen::Vector3d workspace_lower = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());  ///< [m]
@@ -81,7 +77,7 @@ enum class RigidGraspStatus {
   kInvalidInput,    ///< the problem was rejected before solving; `message` says why
 };
 
-/// The cost split into its terms (weighted, w² C, summed over steps).
+/// The cost split into its terms (weighted, summed over steps).
 struct CostTerms {
   double flow = 0.0;
   double reachability = 0.0;
