@@ -9,8 +9,9 @@ the machine, per-dream lines and the medians. Not a test: nothing is asserted.
 
 θ(t), the per-frame opening of the model (``flow.npz``'s articulation, the tracks' fit and what the
 depth video shows after them), is compared with the dream's own per-frame joint value (the `sim`
-dreamer's provenance ``joint_positions``, truth the pipeline never reads): the median over the frames
-from the part's first motion on of |θ_model(t) − θ_dream(t)| per dream, and the final opening's error."""
+dreamer's provenance ``joint_positions``, truth the pipeline never reads), both relative to frame 0 (the
+drawer's dreams start partly open): the median over the frames from the part's first motion on of
+|θ_model(t) − (θ_dream(t) − θ_dream(0))| per dream, and the final opening's error."""
 
 from __future__ import annotations
 
@@ -51,6 +52,18 @@ def true_joint(task: str, seed: int):
     return "revolute", w, p
 
 
+def q_errors(q, q_final: float, dream_q) -> tuple[float, float]:
+    """The model's per-frame joint value ``q`` (T,) against the dream's ``dream_q`` (T,): the median
+    |error| over the frames from the part's first motion on, and the final value's |error| [rad or m].
+    The model's q is relative to frame 0 (`d2f.flow.articulation.Articulation`), so the dream's is
+    taken so too: the drawer's dreams start partly open (the scene's initial 5-10 cm), and against its
+    absolute value that initial opening counted as the model's error (6.8 cm median over 20 dreams)."""
+    q, dream = np.asarray(q, dtype=np.float64), np.asarray(dream_q, dtype=np.float64)
+    rel = dream - dream[0]
+    moving = np.abs(rel) > 0.02 * abs(rel[-1])  # from the part's first motion
+    return float(np.median(np.abs(q - rel)[moving])), abs(float(q_final) - float(rel[-1]))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--task", default="open_oven", choices=["open_oven", "open_drawer", "open_cabinet"])
@@ -86,14 +99,14 @@ def main() -> int:
         row["final"] = final
         unit = np.degrees(1.0) if kind == "revolute" else 100.0  # deg or cm
         if model is not None and len(dream_q) == len(model.q):
-            moving = np.abs(dream_q - dream_q[0]) > 0.02 * abs(dream_q[-1] - dream_q[0])  # from the part's first motion
-            row["theta_err"] = float(np.median(np.abs(np.asarray(model.q) - dream_q)[moving])) * unit
-            row["final_err"] = abs(float(model.q_final) - float(dream_q[-1])) * unit
+            row["theta_err"], row["final_err"] = (unit * e for e in q_errors(model.q, model.q_final, dream_q))
+            row["q0"] = float(dream_q[0]) * unit
         row["s"] = time.perf_counter() - t
         rows.append(row)
         print(f"{seed}: {row['kind']}, direction {err_dir:.2f} deg" + (f", line {1000 * row['line_m']:.1f} mm" if "line_m" in row else "")
-              + f", final {final}" + (f" (error {row['final_err']:.1f} {'deg' if kind == 'revolute' else 'cm'}), "
-                                      f"theta(t) median error {row['theta_err']:.1f}" if "theta_err" in row else "")
+              + f", final {final}" + (f" (error {row['final_err']:.2f} {'deg' if kind == 'revolute' else 'cm'}; "
+                                      f"the dream's frame 0 at {row['q0']:.1f}), "
+                                      f"theta(t) median error {row['theta_err']:.2f}" if "theta_err" in row else "")
               + f", {row['s']:.1f} s", flush=True)
     if rows:
         med = lambda k: float(np.median([r[k] for r in rows if k in r]))  # noqa: E731

@@ -245,3 +245,30 @@ def test_the_doors_plane_in_the_depth_video_gives_its_angle_past_the_tracks():
     assert abs(art.q_final - theta[-1]) < np.radians(1.5), np.degrees([art.q_final, theta[-1]])
     moving = theta > np.radians(1.0)
     assert np.median(np.abs(art.q - theta)[moving]) < np.radians(1.5)
+
+
+def test_the_axis_bench_compares_the_joint_value_from_frame_0():
+    """bench/articulation_axis.py's θ(t)/d(t) error: the model's q is relative to frame 0, and so the
+    dream's is taken. The drawer's dreams start partly open (5-10 cm): a drawer opened exactly as the
+    dream, from 7 cm, has no error (against the absolute value it had 7 cm, the bench's 6.8 cm median)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "bench" / "articulation_axis.py"
+    spec = importlib.util.spec_from_file_location("articulation_axis_bench", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    rng = np.random.default_rng(4)
+    T, n = 30, 80
+    d = np.array([-1.0, 0.05, 0.0])
+    d /= np.linalg.norm(d)
+    tau = np.linspace(0, 1, T)
+    dream = 0.07 + 0.18 * tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)  # the dream's joint value, from 7 cm open
+    p0 = rng.uniform([0.4, -0.1, 0.05], [0.5, 0.1, 0.15], (n, 3))
+    P = p0[None] + (dream - dream[0])[:, None, None] * d + 0.0015 * rng.standard_normal((T, n, 3))
+    art = fit_articulation(P, np.ones((T, n), bool), np.ones(n, bool))
+    assert art.kind == "prismatic" and abs(art.q[0]) < 1e-12
+    err, final_err = bench.q_errors(art.q, art.q_final, dream)
+    assert err < 0.003 and final_err < 0.003, (err, final_err)
+    # a revolute dream starting closed is compared as before
+    assert bench.q_errors(np.array([0.0, 0.5, 1.0]), 1.0, np.array([0.0, 0.5, 1.2])) == pytest.approx((0.1, 0.2))
