@@ -82,4 +82,9 @@ def test_every_result_file_says_how_where_and_when():
 def test_the_headline_keeps_the_open_oven_report_with_its_command():
     readme = (ROOT / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| Open Oven |"))
-    assert "7/10, 4/10, 6/10" in row and "d2f eval --task open_oven" in row and "2026-12-25" in row
+    # the doors' report file gives the row: its result and its command, with the file's date
+    doors = sorted((ROOT / "bench" / "data" / "results").glob("doors_*.json"))[-1]
+    d = json.loads(doors.read_text())
+    oven = next(h for h in d["headline"] if h[0] == "Open Oven")
+    assert oven[1] in row and oven[3] in row and d["date"] in row, (row, oven)
+    assert "d2f eval --task open_oven" in row

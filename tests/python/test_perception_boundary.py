@@ -105,7 +105,7 @@ def test_every_task_on_the_displaced_base_scene(task):
         return
     # success 2 of 3 on seeds 1000-1002, not one seed's (whether a grasp holds to the end can turn on the
     # solver's last digits): on the displaced scenes Bread in Bowl and Open Drawer measured 9/10 each
-    # (README), so one seed may flip on another machine; two of three at that rate is under 3 %
+    # (docs/results.rst), so one seed may flip on another machine; two of three at that rate is under 3 %
     runs = []
     for seed in (1000, 1001, 1002):
         with enforce():

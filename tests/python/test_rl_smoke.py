@@ -2,7 +2,7 @@
 the 3D-object-flow reward, 1,500 environment steps of 50-step episodes through `d2f rl train`, then
 `d2f rl eval`. It must learn something: the episode returns rise, and the trained deterministic policy
 earns more than standing still on doors it never saw. Spot (flow) and GR1 (state) train as long
-through the same path and must raise their returns too. Never the full runs (README)."""
+through the same path and must raise their returns too. Never the full runs (docs/guide/rl.rst)."""
 
 import csv
 import json

@@ -266,7 +266,7 @@ def test_cli_run_and_eval(tmp_path, capsys):
     from d2f.cli import main
 
     # Bread in Bowl's success, non-oracle, 2 of 3 at the run's own sizes: measured 10/10 on seeds
-    # 1000-1009 and 9/10 on 1100-1109 (README), so one seed may flip on another machine; two of three at
+    # 1000-1009 and 9/10 on 1100-1109 (docs/results.rst), so one seed may flip on another machine; two of three at
     # that rate is under 3 %. d2f eval is the k-of-n instrument: trial k runs seed 1000 + k
     ev = tmp_path / "ev"
     rc = main(["eval", "--task", "bread_in_bowl", "--trials", str(len(DEV_SEEDS)), "--seed", str(DEV_SEEDS[0]),

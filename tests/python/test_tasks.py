@@ -72,7 +72,7 @@ def test_file_generator_reads_frames(tmp_path):
 
 
 def test_back_out_frees_a_hand_whose_straight_way_out_is_blocked():
-    # the end of a 68-degree oven opening (a scene variant, README "Open Oven, before and after the
+    # the end of a 68-degree oven opening (a scene variant, docs/notes/2026-12-15-interfaces-and-open-oven.md, "Open Oven, before and after the
     # door"): the elbow at -3.06 of -3.07 rad, where the full-pose IK of even a 1 cm step back fails;
     # with the orientation free the hand slides back along its approach instead of the shoulder lift
     # that dragged the door shut

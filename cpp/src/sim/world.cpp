@@ -696,7 +696,7 @@ struct World::Impl {
       auto* dw = new btDeformableMultiBodyDynamicsWorld(dispatcher.get(), broadphase.get(), s, config.get(), deformable_solver.get());
       world.reset(dw);
       // Explicit (symplectic) integration of the springs: Bullet 3.24's implicit solve moves no node
-      // without its projection, and with it a cloth held by one corner explodes (README "Cover Bowl").
+      // without its projection, and with it a cloth held by one corner explodes (docs/notes/2026-12-15-cover-bowl.md).
       dw->setImplicit(false);
       dw->setUseProjection(false);
       dw->setLineSearch(false);

@@ -182,7 +182,7 @@ def grasp_tilts(degrees=(30.0, -30.0)) -> list[np.ndarray]:
     ``degrees``: the fingers stay on the same two sides of the handle while the approach leans. Held
     rigidly through a door's arc, a top-down grasp of the oven's bar reaches the arm's joint limits at
     16–42° while the same grasp turned 30° about its closing axis reaches 80° at every arc radius
-    (measured with IK along the hinge circle; README, "Open Oven")."""
+    (measured with IK along the hinge circle; docs/notes/2026-12-15-interfaces-and-open-oven.md)."""
     out = []
     for d in degrees:
         a = np.radians(d)

@@ -12,7 +12,7 @@ stops (a joint limit, the table) stops the pull (a stall) instead of loading the
 width tells a slip. Nothing here reads the simulator's state of the part.
 
 The paper (Sec. III-C) executes the optimised joint trajectory open loop; this is our deviation for
-articulated parts, stated in the README.
+articulated parts, stated in docs/notes/2026-12-25-compliant-door-opening.md.
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ __all__ = ["FAMILIES", "MODELS", "DiffusionGenerator", "ModelSpec", "make_genera
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """A video model's defaults (from its model card / the diffusers docs, cited in the README):
+    """A video model's defaults (from its model card / the diffusers docs, cited in docs/guide/video-models.rst):
     ``max_area`` [px²] of its frames (``fixed``: the one (w, h) it was trained at), ``frames`` per video,
     ``fps`` of its videos, denoising ``steps``, classifier-free ``guidance``; ``last_frame``: it takes
     a last frame (Wan FLF2V), ``family``: the ``--video-generator`` name it answers to."""
