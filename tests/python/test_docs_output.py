@@ -41,6 +41,18 @@ def test_filter_drops_noise_split_across_reads_and_passes_partial_lines_at_once(
     assert b"".join(got) == b"[t] observe ...\n\rhand: 10%|##  | 20%\nEnd"
 
 
+def test_filter_drops_noise_after_a_progress_bars_carriage_return():
+    """d2f eval's progress bar redraws after a carriage return, and a trial process's TensorFlow Lite line
+    then starts on the bar's terminal line: it is dropped all the same, the bar kept."""
+    got = []
+    f = _quiet._Filter(-1, -1)
+    f._write = got.append
+    f.feed(b"d2f eval:   0%|   | 0/10\rINFO: Created TensorFlow Lite XNNPACK delegate for CPU.\n")
+    f.feed(b"d2f eval:  10%|#  | 1/10\r[Open Oven] trial 1/10 (seed 2490): success\n")
+    f.close()
+    assert b"".join(got) == b"d2f eval:   0%|   | 0/10\rd2f eval:  10%|#  | 1/10\r[Open Oven] trial 1/10 (seed 2490): success\n"
+
+
 def _child(debug: bool) -> str:
     code = ("import os, sys\n"
             "from d2f.cli._quiet import quiet_stderr\n"

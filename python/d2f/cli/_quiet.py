@@ -27,6 +27,7 @@ NOISE = re.compile(
     rb"|[IWEF]\d{4} [\d:.]+\s+\d+ [\w./+-]+:\d+\] "
     rb"|(?:INFO|WARNING|ERROR):absl:)"
 )
+_SEPARATOR = re.compile(rb"(\r\n|\r|\n)")
 _LEADS = b"IWEF"  # a partial line that may still become a NOISE line starts with one of these
 
 
@@ -55,11 +56,14 @@ class _Filter:
     def feed(self, chunk: bytes) -> None:
         data = self.pending + chunk
         self.pending = b""
-        *lines, rest = data.split(b"\n")
+        # a carriage return ends a line too: a progress bar redraws itself after one, and a worker
+        # process's log line can follow it on the same terminal line (d2f eval's TensorFlow Lite line)
+        parts = _SEPARATOR.split(data)
+        rest = parts.pop()
         out = []
-        for line in lines:
+        for line, sep in zip(parts[0::2], parts[1::2]):
             if self.mid_line or not is_noise(line):
-                out.append(line + b"\n")
+                out.append(line + sep)
             self.mid_line = False
         if rest:
             if self.mid_line or rest[:1] not in _LEADS or len(rest) > 512:
