@@ -196,11 +196,12 @@ def test_flow_interface_opens_the_oven_about_its_joint_model():
 
 def test_a_dream_turning_the_door_about_the_wrong_axis_is_refused():
     """The paper's Wan/Kling failure ("revolving around the wrong axis"): the sim dreamer's wrong_axis
-    dream is refused by the flow's joint_axis health check (measured 24–31° between the two halves'
-    axes on seeds 1000–1002, clean dreams 0.8–6.0° on 1003–1008; the check rejects beyond 12°)."""
+    dream is refused by the flow's joint_axis health check: a turn about the first half's axis leaves
+    the second half off by 1.9 mm per degree turned on seed 1000 (wrong_axis dreams 0.74–1.94 on seeds
+    1000–1019, clean dreams 0–0.35 on 1000–1029; the check rejects beyond 0.5)."""
     from d2f.tasks.run import RunOptions, run_task
 
     s = run_task("open_oven", 1000, None, RunOptions(write_artifacts=False, rollout_fps=0, dream_failure="wrong_axis"))
     assert s["success"] is False and s["stage"] == "flow" and "joint_axis" in s["reason"], s["reason"]
     check = s["provenance"]["flow_health"]["checks"]["joint_axis"]
-    assert check["severity"] == "reject" and check["value"] > 18.0, check
+    assert check["severity"] == "reject" and check["value"] > 1.0 and check["threshold"] == 0.5, check
