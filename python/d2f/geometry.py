@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["kabsch", "ransac_rigid", "axis_angle", "angle_about", "transform"]
+__all__ = ["kabsch", "ransac_rigid", "axis_angle", "angle_about", "rotation_angle", "transform"]
 
 
 def kabsch(a: np.ndarray, b: np.ndarray, w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -64,6 +64,11 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     k = k / np.linalg.norm(k)
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """The angle [rad, 0..π] of rotation ``R`` (from its trace, clamped against rounding)."""
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def angle_about(R: np.ndarray, axis: np.ndarray) -> float:

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from d2f.geometry import angle_about, axis_angle, ransac_rigid, transform
+from d2f.geometry import angle_about, axis_angle, ransac_rigid, rotation_angle, transform
 
 __all__ = ["Articulation", "ArticulationError", "CRITERION", "axis_consistency", "fit_articulation", "opening_from_depth"]
 
@@ -350,7 +350,7 @@ def fit_articulation(points: np.ndarray, visible: np.ndarray, part: np.ndarray, 
         raise ArticulationError("no frame after the first has a trusted rigid motion of the part: nothing to fit a joint to")
     centroid = P[0, part].mean(axis=0)
     frames = np.nonzero(ok)[0]
-    turns = np.array([np.arccos(np.clip((np.trace(Ts[t, :3, :3]) - 1) / 2, -1, 1)) for t in frames])
+    turns = np.array([rotation_angle(Ts[t, :3, :3]) for t in frames])
     moves = np.array([np.linalg.norm(Ts[t, :3, :3] @ centroid + Ts[t, :3, 3] - centroid) for t in frames])
     turn, move = float(turns.max()), float(moves.max())
     free_res = np.concatenate([np.linalg.norm(P[0, inl[t]] @ Ts[t, :3, :3].T + Ts[t, :3, 3] - P[t, inl[t]], axis=1)
@@ -592,7 +592,7 @@ def _finish(art: Articulation):
 
 
 # A hinge: the second half's motion, explained as a turn about the FIRST half's axis instead of its own
-# free rigid fit, may cost at most AXIS_OFFSET_MAX_M of median point error per radian turned (at the
+# free rigid fit, may cost at most AXIS_OFFSET_MAX_MM_PER_DEG of median point error per degree turned (at the
 # second half's largest turn, by its own fit): how far, at the part, the axis it really turns about lies from the first
 # half's. Measured on the oven's dreams (non-oracle, development seeds): clean dreams 1000-1029
 # 0.01-0.27 mm/deg (the halves' own axes differ by 0.7-10° there, and by 52.5° on seed 1023, whose
@@ -601,7 +601,7 @@ def _finish(art: Articulation):
 # shifted 5 cm from the middle on, seeds 1000-1019) 0.74-1.94 mm/deg, except two whose trusted tracks end
 # before the wrong turn begins (0 mm/deg: they cannot be told from their tracks): 18 of 20 refused where
 # the halves' angle (at most 12°) refused 16 and one clean dream. 0.5 mm/deg between.
-AXIS_OFFSET_MAX_M = 0.5e-3 * 180.0 / np.pi   # [m per rad]: 0.5 mm per degree
+AXIS_OFFSET_MAX_MM_PER_DEG = 0.5
 # A slide: the two halves' directions may differ by at most AXIS_SPLIT_MAX_DEG (reported for a hinge).
 AXIS_SPLIT_MAX_DEG = 12.0
 # the second half must turn this much (by its own fit) for the offset to be measured [rad]: a wrong
@@ -624,7 +624,7 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
     each half's motion relative to its own first frame gives an axis (revolute: the common null vector
     of Rₜ − I and a point on it; prismatic: the mean displacement's direction). A slide's two directions
     must agree within `AXIS_SPLIT_MAX_DEG`; a hinge's second half must be explained by a turn about the
-    first half's axis within `AXIS_OFFSET_MAX_M` of point error per radian beyond its own free rigid fit
+    first half's axis within `AXIS_OFFSET_MAX_MM_PER_DEG` of point error per degree beyond its own rigid fit
     (the halves' angle and lines' distance are reported: a half turning 10° places its own axis too
     poorly to judge by). The paper's Wan and Kling failure, "revolving around the wrong axis" (Sec. IV),
     turns the part about another axis partway. Returns {"angle_deg", "distance_m", "offset_mm_per_deg",
@@ -647,7 +647,7 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
         if len(h) < 3:
             return {**out, "reason": "a half of the trusted frames has fewer than 3 frames"}
         ref = h[0]
-        Rs, ts = [], []
+        Rs, ts, fits = [], [], []  # fits: (frame, its inlier tracks) for the second half's test below
         for t in h[1:]:
             m = np.nonzero(art.part & V[ref] & V[t])[0]
             if len(m) < min_points:
@@ -657,11 +657,12 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
                 continue
             Rs.append(fit[0])
             ts.append(fit[1])
+            fits.append((t, m[fit[2]]))
         if len(Rs) < 2:
             return {**out, "reason": "a half has fewer than 2 rigid frames"}
         c = P[ref, art.part & V[ref]].mean(axis=0)
         if art.kind == "revolute":
-            turn = max(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)) for R in Rs)
+            turn = max(rotation_angle(R) for R in Rs)
             if turn < np.radians(5.0):
                 return {**out, "reason": f"a half turns only {np.degrees(turn):.1f}°: no axis of its own"}
             A = np.concatenate([R - np.eye(3) for R in Rs])
@@ -684,30 +685,24 @@ def axis_consistency(points: np.ndarray, visible: np.ndarray, art: Articulation,
         return {**out, "angle_deg": round(ang, 2), "consistent": bool(ok), "reason": reason}
     w = p2 - p1
     dist = float(np.linalg.norm(w - (w @ a1) * a1))
-    # the second half about the first half's axis, at its largest turn, against its free rigid fit
-    h, best = halves[1], None
-    for t in h[1:]:
-        m = np.nonzero(art.part & V[h[0]] & V[t])[0]
-        if len(m) < min_points:
-            continue
-        fit = ransac_rigid(P[h[0], m], P[t, m], tol_m=tol_m, rng=rng)
-        if fit is None or fit[2].sum() < min_points:
-            continue
-        X, Y = P[h[0], m[fit[2]]], P[t, m[fit[2]]]
-        turn = float(np.arccos(np.clip((np.trace(fit[0]) - 1.0) / 2.0, -1.0, 1.0)))  # its own fit's turn
+    # the second half about the first half's axis, at its largest turn (by its own rigid fits, the
+    # ones its axis came from), against that free fit
+    ref, best = halves[1][0], None
+    for R, tr, (t, idx) in zip(Rs, ts, fits):
+        X, Y = P[ref, idx], P[t, idx]
+        turn = rotation_angle(R)
         _, err = _turn_about(X, Y, a1, p1)
-        free = float(np.median(np.linalg.norm(X @ fit[0].T + fit[1] - Y, axis=1)))
+        free = float(np.median(np.linalg.norm(X @ R.T + tr - Y, axis=1)))
         if best is None or turn > best[0]:
             best = (turn, float(np.median(err)) - free)
     base = {**out, "angle_deg": round(ang, 2), "distance_m": round(dist, 4)}
     if best is None or best[0] < AXIS_OFFSET_MIN_TURN:
         turned = 0.0 if best is None else np.degrees(best[0])
         return {**base, "reason": f"the second half turns only {turned:.1f}°: not judged"}
-    offset = max(0.0, best[1]) / best[0]  # [m per rad]
-    ok = offset <= AXIS_OFFSET_MAX_M
-    per_deg = 1000.0 * offset * np.pi / 180.0
+    per_deg = 1000.0 * max(0.0, best[1]) / float(np.degrees(best[0]))  # [mm per degree]
+    ok = per_deg <= AXIS_OFFSET_MAX_MM_PER_DEG
     reason = (f"the part's second half, turned {np.degrees(best[0]):.1f}° (its own fit), about the first half's axis is off "
               f"by {per_deg:.2f} mm per degree beyond its own fit (its own axis {ang:.1f}° and {100 * dist:.1f} cm away)"
               + (" (consistent)" if ok else f": it turns about the wrong axis (at most "
-                 f"{1000.0 * AXIS_OFFSET_MAX_M * np.pi / 180.0:.1f} mm per degree)"))
+                 f"{AXIS_OFFSET_MAX_MM_PER_DEG:.1f} mm per degree)"))
     return {**base, "offset_mm_per_deg": round(per_deg, 3), "consistent": bool(ok), "reason": reason}

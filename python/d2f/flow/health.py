@@ -433,9 +433,8 @@ def joint_axis_check(flow, deformable: bool = False) -> HealthCheck:
     rejection; a flow without a revolute model (a slide's direction is too noisy to judge), or of an
     object that moves as a whole (under `ARTICULATED_STILL_SHARE` of its query points still by the
     movable-part filter), is not judged here (ok)."""
-    from d2f.flow.articulation import AXIS_OFFSET_MAX_M, axis_consistency
-
-    limit = round(1000.0 * AXIS_OFFSET_MAX_M * np.pi / 180.0, 3)  # [mm per degree turned]
+    from d2f.flow.articulation import AXIS_OFFSET_MAX_MM_PER_DEG as limit
+    from d2f.flow.articulation import axis_consistency
 
     if deformable:  # a cloth bends: no rigid part turns about a joint on it
         return HealthCheck("ok", None, limit, reason="not judged: a deformable object")
